@@ -1,0 +1,227 @@
+"""Displacement drives of the tester: band-limited random, sine, and replay of a signal.
+
+A drive is data: it knows its duration and returns the command displacement [m] and
+velocity [m/s] on a uniform grid. Before the analysed window the simulation runs a settling
+period; periodic drives (random, sine) fade in their own periodic continuation over its
+first half, a replayed signal is joined from rest by a cubic (C¹ at the window start).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from .errors import InputError
+from .physics._jit import jit
+
+
+@jit
+def command_at(t, t0, dt, xs, vs):
+    """Command displacement [m] and velocity [m/s] at time ``t`` [s] by cubic Hermite interpolation."""
+    n = xs.shape[0]
+    s = (t - t0) / dt
+    k = int(math.floor(s))
+    if k < 0:
+        k = 0
+    elif k > n - 2:
+        k = n - 2
+    tau = s - k
+    t2 = tau * tau
+    t3 = t2 * tau
+    x = ((2 * t3 - 3 * t2 + 1) * xs[k] + (t3 - 2 * t2 + tau) * dt * vs[k]
+         + (-2 * t3 + 3 * t2) * xs[k + 1] + (t3 - t2) * dt * vs[k + 1])
+    v = ((6 * t2 - 6 * tau) * xs[k] + (3 * t2 - 4 * tau + 1) * dt * vs[k]
+         + (-6 * t2 + 6 * tau) * xs[k + 1] + (3 * t2 - 2 * tau) * dt * vs[k + 1]) / dt
+    return x, v
+
+
+class Drive:
+    """Base of the drives: subclasses give ``duration`` and ``window(t)``."""
+
+    duration: float
+    periodic: bool = False
+
+    def window(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Displacement [m] and velocity [m/s] at times ``t`` in [0, duration] [s]."""
+        raise NotImplementedError
+
+    def samples(self, rate: float, settle: float) -> tuple[float, float, np.ndarray, np.ndarray]:
+        """The command on a uniform grid from −settle to the end of the window.
+
+        Parameters
+        ----------
+        rate : float
+            Grid rate [Hz].
+        settle : float
+            Settling time before the window [s], rounded to whole grid steps.
+
+        Returns
+        -------
+        t0, dt, x, v : float, float, ndarray, ndarray
+            Start time [s], step [s], displacement [m] and velocity [m/s] samples.
+        """
+        dt = 1.0 / rate
+        n_settle = int(round(settle * rate))
+        n_window = int(round(self.duration * rate))
+        t_win = np.arange(n_window + 1) * dt
+        x_win, v_win = self.window(t_win)
+        if n_settle == 0:
+            return 0.0, dt, x_win, v_win
+        t_lead = (np.arange(n_settle) - n_settle) * dt
+        x_lead, v_lead = self._lead_in(t_lead, n_settle * dt, x_win[0], v_win[0])
+        return -n_settle * dt, dt, np.concatenate([x_lead, x_win]), np.concatenate([v_lead, v_win])
+
+    def _lead_in(self, t, settle, x0, v0):
+        if self.periodic:
+            x, v = self.window(np.mod(t, self.duration))
+            ramp = 0.5 * settle
+            s = np.clip((t + settle) / ramp, 0.0, 1.0)
+            w = 0.5 * (1.0 - np.cos(np.pi * s))
+            dw = np.where(s < 1.0, 0.5 * np.pi / ramp * np.sin(np.pi * s), 0.0)
+            return w * x, w * v + dw * x
+        tau = (t + settle) / settle  # cubic from rest at −settle to (x0, v0) at 0
+        x = (-2 * tau ** 3 + 3 * tau ** 2) * x0 + (tau ** 3 - tau ** 2) * settle * v0
+        v = ((-6 * tau ** 2 + 6 * tau) * x0 + (3 * tau ** 2 - 2 * tau) * settle * v0) / settle
+        return x, v
+
+
+@dataclass(frozen=True)
+class RandomDrive(Drive):
+    """Band-limited Gaussian random displacement (the paper's 0–30 Hz test).
+
+    Complex Gaussian Fourier coefficients on the bins f = k/duration inside the band (DC
+    excluded) give a periodic random signal, scaled to the requested rms exactly.
+
+    Parameters
+    ----------
+    duration : float
+        Window length [s].
+    band : tuple of float
+        Lower and upper band edge [Hz].
+    rms : float
+        Root-mean-square displacement [m].
+    seed : int
+        Seed of ``numpy.random.default_rng``; the same seed gives the same signal.
+    """
+
+    duration: float = 10.0
+    band: tuple[float, float] = (0.0, 30.0)
+    rms: float = 1e-3
+    seed: int = 0
+    periodic: bool = field(default=True, init=False, repr=False)
+
+    def __post_init__(self):
+        lo, hi = self.band
+        if not (self.duration > 0 and 0 <= lo < hi and self.rms > 0):
+            raise InputError(f"RandomDrive: need duration > 0, 0 <= band[0] < band[1], rms > 0; got "
+                             f"duration={self.duration!r}, band={self.band!r}, rms={self.rms!r}")
+        k = np.arange(int(math.floor(hi * self.duration)) + 1)
+        k = k[(k >= max(1, math.ceil(lo * self.duration))) & (k / self.duration <= hi)]
+        if len(k) == 0:
+            raise InputError(f"RandomDrive: band {self.band!r} Hz holds no frequency of a {self.duration!r} s signal")
+        rng = np.random.default_rng(self.seed)
+        coef = rng.standard_normal(len(k)) + 1j * rng.standard_normal(len(k))
+        power = np.sum(np.abs(coef) ** 2) / 2.0  # mean square of sum |c| cos(w t + phi)
+        object.__setattr__(self, "_freq", k / self.duration)
+        object.__setattr__(self, "_coef", coef * self.rms / math.sqrt(power))
+
+    @classmethod
+    def from_test(cls, test) -> "RandomDrive":
+        """The random drive of a :class:`damperlab.parameters.Test` section."""
+        return cls(duration=test.duration, band=(test.band_low, test.band_high), rms=test.drive_rms, seed=test.seed)
+
+    def window(self, t):
+        t = np.asarray(t, dtype=float)
+        w = 2 * np.pi * self._freq
+        x = np.zeros_like(t)
+        v = np.zeros_like(t)
+        for start in range(0, len(w), 64):  # blocks keep the phase matrix small
+            ph = np.outer(t, w[start:start + 64])
+            c = self._coef[start:start + 64]
+            x += np.cos(ph) @ c.real - np.sin(ph) @ c.imag
+            v += -(np.sin(ph) * w[start:start + 64]) @ c.real - (np.cos(ph) * w[start:start + 64]) @ c.imag
+        return x, v
+
+
+@dataclass(frozen=True)
+class SineDrive(Drive):
+    """Sine displacement x = a·sin(2π f t) over a whole number of cycles.
+
+    Parameters
+    ----------
+    amplitude : float
+        Displacement amplitude [m].
+    frequency : float
+        Frequency [Hz].
+    cycles : int
+        Number of cycles in the window.
+    """
+
+    amplitude: float = 0.01
+    frequency: float = 1.0
+    cycles: int = 3
+    periodic: bool = field(default=True, init=False, repr=False)
+
+    def __post_init__(self):
+        if not (self.amplitude > 0 and self.frequency > 0 and int(self.cycles) >= 1):
+            raise InputError(f"SineDrive: need amplitude > 0, frequency > 0, cycles >= 1; got amplitude="
+                             f"{self.amplitude!r}, frequency={self.frequency!r}, cycles={self.cycles!r}")
+
+    @property
+    def duration(self) -> float:  # type: ignore[override]
+        return self.cycles / self.frequency
+
+    @property
+    def peak_velocity(self) -> float:
+        """Peak command velocity 2π·f·a [m/s]."""
+        return 2 * np.pi * self.frequency * self.amplitude
+
+    def window(self, t):
+        w = 2 * np.pi * self.frequency
+        t = np.asarray(t, dtype=float)
+        return self.amplitude * np.sin(w * t), self.amplitude * w * np.cos(w * t)
+
+
+@dataclass(frozen=True, eq=False)
+class ReplayDrive(Drive):
+    """Replay of a given displacement signal (e.g. a measured actuator displacement).
+
+    The signal is interpolated by a cubic spline, so it may be sampled at any rate and need
+    not be uniform; times are shifted so that the window starts at 0.
+
+    Parameters
+    ----------
+    time : array
+        Sample times [s], strictly increasing.
+    displacement : array
+        Displacement [m] at those times.
+    """
+
+    time: tuple = ()
+    displacement: tuple = ()
+
+    def __post_init__(self):
+        t = np.asarray(self.time, dtype=float)
+        x = np.asarray(self.displacement, dtype=float)
+        if t.ndim != 1 or t.shape != x.shape or len(t) < 4:
+            raise InputError(f"ReplayDrive: time and displacement must be 1-D of equal length >= 4, "
+                             f"got shapes {t.shape} and {x.shape}")
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(x))):
+            raise InputError("ReplayDrive: time or displacement holds NaN or inf")
+        if np.any(np.diff(t) <= 0):
+            i = int(np.argmax(np.diff(t) <= 0))
+            raise InputError(f"ReplayDrive: time is not strictly increasing at sample {i + 1} "
+                             f"({t[i + 1]!r} s after {t[i]!r} s)")
+        object.__setattr__(self, "_spline", CubicSpline(t - t[0], x))
+        object.__setattr__(self, "_duration", float(t[-1] - t[0]))
+
+    @property
+    def duration(self) -> float:  # type: ignore[override]
+        return self._duration
+
+    def window(self, t):
+        t = np.clip(np.asarray(t, dtype=float), 0.0, self._duration)
+        return self._spline(t), self._spline(t, 1)

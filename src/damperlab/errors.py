@@ -1,0 +1,37 @@
+"""Exception types of damperlab.
+
+Every error a user can cause by bad input is a :class:`InputError` (the CLI exits with
+code 2 and prints its message without a traceback); failures of the numerical model are
+:class:`SimulationError` (exit code 1).
+"""
+
+from __future__ import annotations
+
+
+class DamperlabError(Exception):
+    """Base class of every error raised on purpose by damperlab."""
+
+
+class InputError(DamperlabError, ValueError):
+    """Bad user input: a file, a field or a value that cannot be used.
+
+    The message names the file (when there is one), the field and the offending value.
+    """
+
+
+class ParameterError(InputError):
+    """A parameter set that fails validation (unknown key, bad value, bad table)."""
+
+
+class SimulationError(DamperlabError, RuntimeError):
+    """The simulation could not be completed.
+
+    Attributes
+    ----------
+    time : float or None
+        Simulated time [s] at which the failure was detected, when known.
+    """
+
+    def __init__(self, message: str, time: float | None = None):
+        super().__init__(message)
+        self.time = time

@@ -1,0 +1,353 @@
+"""The coupled model: damper on its topmount, carried by the tester's actuator.
+
+This module owns the state layout (private: everything outside reads signals by name),
+packs a :class:`~damperlab.parameters.Parameters` set into the flat arrays the compiled
+right-hand side reads, and finds the static equilibrium the simulation starts from.
+
+States: rod position and velocity, actuator (= tube) position and velocity, rebound and
+compression emulsion masses, actuator chamber pressures A and B, spool position and
+velocity, integral of the tracking error, and the mass that has flowed into the reserve
+(a quadrature kept only to check the mass balance).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq, fsolve
+
+from . import damper, rig
+from .damper import VALVE_NAMES
+from .drives import command_at
+from .errors import ParameterError
+from .parameters import Parameters, ParametricValve, derive
+from .physics._jit import jit
+from .physics.fluid import emulsion_specific_volume
+from .physics.friction import tanh_friction
+from .physics.valves import parametric_points, table_arrays
+
+STATES = ("rod_displacement", "rod_velocity", "tube_displacement", "tube_velocity", "rebound_mass",
+          "compression_mass", "actuator_pressure_a", "actuator_pressure_b", "spool_position", "spool_velocity",
+          "error_integral", "reserve_inflow_mass")
+N_STATES = len(STATES)
+
+# Named signals computed from a state, with their units (the result's channels).
+SIGNALS = {
+    "command_displacement": "m", "command_velocity": "m/s",
+    "rod_displacement": "m", "rod_velocity": "m/s", "rod_acceleration": "m/s^2",
+    "tube_displacement": "m", "tube_velocity": "m/s", "tube_acceleration": "m/s^2",
+    "stroke": "m", "stroke_velocity": "m/s",
+    "damper_force": "N", "friction_force": "N", "load_cell_force": "N",
+    "rebound_pressure": "Pa", "compression_pressure": "Pa", "reserve_pressure": "Pa",
+    "rebound_volume": "m^3", "compression_volume": "m^3",
+    "rebound_mass": "kg", "compression_mass": "kg", "reserve_mass": "kg", "reserve_inflow_mass": "kg",
+    "piston_flow": "m^3/s", "base_flow": "m^3/s", "rod_guide_flow": "m^3/s",
+    "piston_rebound_flow": "m^3/s", "piston_compression_flow": "m^3/s",
+    "base_compression_flow": "m^3/s", "base_intake_flow": "m^3/s",
+    "actuator_pressure_a": "Pa", "actuator_pressure_b": "Pa", "actuator_volume_a": "m^3", "actuator_volume_b": "m^3",
+    "spool_position": "-", "controller_command": "-", "tracking_error": "m",
+}
+SIGNAL_NAMES = tuple(SIGNALS)
+N_SIGNALS = len(SIGNAL_NAMES)
+
+# Order of the constants vector read by ``evaluate`` (unpacked there line by line).
+CONSTANTS = ("bulk_modulus", "reference_density", "atmospheric_pressure", "gas_fraction", "rt_over_m",
+             "rod_area", "compression_area", "rebound_area", "rebound_volume0", "compression_volume0",
+             "reserve_volume", "oil_mass", "gas_mass", "moving_mass", "topmount_stiffness", "topmount_damping",
+             "friction_force", "friction_velocity", "smoothing_pressure", "actuator_mass", "piston_area",
+             "actuator_volume0", "actuator_friction", "actuator_bulk_modulus", "actuator_density",
+             "leak_cd", "leak_area", "leak_laminar", "transition_pressure", "spool_frequency", "spool_damping",
+             "valve_cd", "port_area", "supply_pressure", "return_pressure", "null_width", "kp", "ki", "kd", "kff",
+             "command_limit")
+
+
+@dataclass(frozen=True)
+class CompiledModel:
+    """Flat arrays of one parameter set for the compiled right-hand side.
+
+    Attributes
+    ----------
+    constants : ndarray
+        Values in the order of :data:`CONSTANTS` (SI).
+    table_x, table_y, table_d : ndarray, shape (5, n)
+        Valve tables (Δp [Pa], q [m^3/s], slope) in the order of ``damper.VALVE_NAMES``.
+    table_n : ndarray of int
+        Number of points of each table.
+    scales : ndarray
+        Flow scale factors of the five valves.
+    state_scale : ndarray
+        Typical magnitude of each state, used by the solver's error norms.
+    """
+
+    constants: np.ndarray
+    table_x: np.ndarray
+    table_y: np.ndarray
+    table_d: np.ndarray
+    table_n: np.ndarray
+    scales: np.ndarray
+    state_scale: np.ndarray
+
+
+def compile_parameters(params: Parameters) -> CompiledModel:
+    """Pack ``params`` into a :class:`CompiledModel` (derived geometry, valve tables)."""
+    d = derive(params)
+    fl, dm, rg = params.damper.fluid, params.damper, params.rig
+    act, sv, ctl = rg.actuator, rg.servo_valve, rg.controller
+    values = {
+        "bulk_modulus": fl.bulk_modulus, "reference_density": fl.reference_density,
+        "atmospheric_pressure": fl.atmospheric_pressure, "gas_fraction": d.free_gas_fraction,
+        "rt_over_m": fl.gas_constant * fl.temperature / fl.gas_molar_mass,
+        "rod_area": d.rod_area, "compression_area": d.compression_area, "rebound_area": d.rebound_area,
+        "rebound_volume0": d.rebound_volume_initial, "compression_volume0": d.compression_volume_initial,
+        "reserve_volume": dm.geometry.reserve_volume, "oil_mass": d.oil_mass, "gas_mass": d.gas_mass,
+        "moving_mass": dm.topmount.moving_mass, "topmount_stiffness": dm.topmount.stiffness,
+        "topmount_damping": dm.topmount.damping, "friction_force": dm.friction.max_force,
+        "friction_velocity": dm.friction.reference_velocity, "smoothing_pressure": dm.valves.smoothing_pressure,
+        "actuator_mass": act.piston_mass + dm.geometry.tube_mass, "piston_area": act.piston_area,
+        "actuator_volume0": act.chamber_volume, "actuator_friction": act.viscous_friction,
+        "actuator_bulk_modulus": act.bulk_modulus, "actuator_density": act.oil_density,
+        "leak_cd": act.leakage_discharge_coefficient, "leak_area": act.leakage_area,
+        "leak_laminar": act.laminar_leakage, "transition_pressure": act.transition_pressure,
+        "spool_frequency": sv.natural_frequency, "spool_damping": sv.damping_ratio,
+        "valve_cd": sv.discharge_coefficient, "port_area": sv.port_area, "supply_pressure": sv.supply_pressure,
+        "return_pressure": sv.return_pressure, "null_width": sv.null_width, "kp": ctl.proportional,
+        "ki": ctl.integral, "kd": ctl.derivative, "kff": ctl.feedforward, "command_limit": ctl.command_limit,
+    }
+    constants = np.array([values[name] for name in CONSTANTS], dtype=float)
+    tables = []
+    for name in VALVE_NAMES:
+        valve = getattr(dm.valves, name)
+        if isinstance(valve, ParametricValve):
+            dp, q = parametric_points(valve.bleed_area, valve.discharge_coefficient, valve.crack_pressure,
+                                      valve.disc_area_gradient, valve.max_disc_area, valve.laminar_pressure,
+                                      valve.max_pressure, fl.reference_density)
+        else:
+            dp, q = valve.delta_p, valve.flow
+        tables.append(table_arrays(dp, q))
+    n_max = max(len(t[0]) for t in tables)
+    tx, ty, td = (np.zeros((5, n_max)) for _ in range(3))
+    tn = np.zeros(5, dtype=np.int64)
+    for i, (x, y, slope) in enumerate(tables):
+        n = len(x)
+        tx[i, :n], ty[i, :n], td[i, :n], tn[i] = x, y, slope, n
+        tx[i, n:] = x[-1]
+    scales = np.array([getattr(dm.valves, name).flow_scale for name in VALVE_NAMES])
+    m_reb0 = d.rebound_volume_initial * d.oil_mass / params.damper.geometry.oil_volume
+    m_com0 = d.compression_volume_initial * d.oil_mass / params.damper.geometry.oil_volume
+    bar = 1e5 / fl.bulk_modulus  # relative mass change that moves a chamber pressure by 1 bar
+    state_scale = np.array([1e-3, 0.1, 1e-3, 0.1, m_reb0 * bar, m_com0 * bar, 1e5, 1e5, 0.1, 100.0, 1e-5,
+                            d.oil_mass * bar])
+    return CompiledModel(constants, tx, ty, td, tn, scales, state_scale)
+
+
+@jit
+def evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, dy, sig):
+    """Right-hand side ``dy`` = f(t, y) and, in ``sig``, every named signal (order of SIGNALS).
+
+    Returns the smaller of the two working-chamber volumes over its initial value (< 0 means
+    the stroke left the damper) — a cheap check for the solver.
+    """
+    K = c[0]
+    rho0 = c[1]
+    p0 = c[2]
+    x_g = c[3]
+    rt_m = c[4]
+    a_rod = c[5]
+    a_com = c[6]
+    a_reb = c[7]
+    v_reb0 = c[8]
+    v_com0 = c[9]
+    v_res = c[10]
+    m_total = c[11]
+    m_gas = c[12]
+    m_tm = c[13]
+    k_tm = c[14]
+    c_tm = c[15]
+    f_max = c[16]
+    v_ref = c[17]
+    delta = c[18]
+    m_act = c[19]
+    a_p = c[20]
+    v_a0 = c[21]
+    b_p = c[22]
+    k_act = c[23]
+    rho_act = c[24]
+    cd_l = c[25]
+    a_l = c[26]
+    g_lam = c[27]
+    p_cr = c[28]
+    f_v = c[29]
+    z_v = c[30]
+    cd_v = c[31]
+    a_port = c[32]
+    p_s = c[33]
+    p_r = c[34]
+    eps = c[35]
+    kp = c[36]
+    ki = c[37]
+    kd = c[38]
+    kff = c[39]
+    u_max = c[40]
+
+    x_rod = y[0]
+    v_rod = y[1]
+    x_p = y[2]
+    v_p = y[3]
+    m_reb = y[4]
+    m_com = y[5]
+    p_a = y[6]
+    p_b = y[7]
+    x_v = y[8]
+    w_v = y[9]
+    e_int = y[10]
+
+    # damper
+    stroke = x_rod - x_p
+    vol_reb, vol_com = damper.chamber_volumes(stroke, v_reb0, v_com0, a_reb, a_com)
+    margin = min(vol_reb / v_reb0, vol_com / v_com0)
+    if margin <= 0.0:
+        vol_reb = max(vol_reb, 1e-3 * v_reb0)
+        vol_com = max(vol_com, 1e-3 * v_com0)
+    oil_term = (1.0 - x_g) / rho0
+    gas_term = x_g * rt_m
+    p_reb = damper.chamber_pressure(m_reb, vol_reb, oil_term, gas_term, p0, K)
+    p_com = damper.chamber_pressure(m_com, vol_com, oil_term, gas_term, p0, K)
+    m_res = m_total - m_reb - m_com
+    p_res = damper.reserve_pressure(m_res, m_gas, v_res, oil_term, gas_term, rt_m, p0, K)
+    q_piston, q_base, q_rg = damper.valve_flows(p_reb, p_com, p_res, tx, ty, td, tn, scales, delta)
+    rho_res = 1.0 / (oil_term * math.exp(-(p_res - p0) / K) + gas_term / p_res)
+    dm_reb, dm_com, dm_res = damper.mass_rates(q_piston, q_base, q_rg, m_reb / vol_reb, m_com / vol_com, rho_res)
+    f_fric = tanh_friction(v_p - v_rod, f_max, v_ref)
+    f_d = damper.damper_force(p_reb, p_com, p0, a_reb, a_rod, a_com, f_fric)
+    f_lc = k_tm * x_rod + c_tm * v_rod
+    a_rod_acc = (f_d - f_lc) / m_tm
+
+    # tester
+    x_cmd, v_cmd = command_at(t, t0, dt, xs, vs)
+    err = x_cmd - x_p
+    u = rig.pid_command(err, e_int, v_cmd - v_p, v_cmd, kp, ki, kd, kff, u_max)
+    q_a, q_b = rig.servo_valve_flows(x_v, p_a, p_b, p_s, p_r, cd_v, a_port, rho_act, p_cr, eps)
+    q_l = rig.leakage_flow(p_a, p_b, cd_l, a_l, rho_act, p_cr, g_lam)
+    dp_a, dp_b = rig.actuator_pressure_rates(q_a, q_b, q_l, x_p, v_p, a_p, v_a0, k_act)
+    a_act = (a_p * (p_a - p_b) - b_p * v_p - f_d) / m_act
+
+    dy[0] = v_rod
+    dy[1] = a_rod_acc
+    dy[2] = v_p
+    dy[3] = a_act
+    dy[4] = dm_reb
+    dy[5] = dm_com
+    dy[6] = dp_a
+    dy[7] = dp_b
+    dy[8] = w_v
+    dy[9] = rig.spool_acceleration(x_v, w_v, u, f_v, z_v)
+    dy[10] = err
+    dy[11] = dm_res
+
+    sig[0] = x_cmd
+    sig[1] = v_cmd
+    sig[2] = x_rod
+    sig[3] = v_rod
+    sig[4] = a_rod_acc
+    sig[5] = x_p
+    sig[6] = v_p
+    sig[7] = a_act
+    sig[8] = stroke
+    sig[9] = v_rod - v_p
+    sig[10] = f_d
+    sig[11] = f_fric
+    sig[12] = f_lc
+    sig[13] = p_reb
+    sig[14] = p_com
+    sig[15] = p_res
+    sig[16] = vol_reb
+    sig[17] = vol_com
+    sig[18] = m_reb
+    sig[19] = m_com
+    sig[20] = m_res
+    sig[21] = y[11]
+    sig[22] = q_piston
+    sig[23] = q_base
+    sig[24] = q_rg
+    sig[25] = max(q_piston, 0.0)
+    sig[26] = max(-q_piston, 0.0)
+    sig[27] = max(q_base, 0.0)
+    sig[28] = max(-q_base, 0.0)
+    sig[29] = p_a
+    sig[30] = p_b
+    sig[31] = v_a0 + a_p * x_p
+    sig[32] = v_a0 - a_p * x_p
+    sig[33] = x_v
+    sig[34] = u
+    sig[35] = err
+    return margin
+
+
+def equilibrium_state(params: Parameters, model: CompiledModel) -> np.ndarray:
+    """The static equilibrium with no drive: gas force on the topmount, loop at rest.
+
+    All damper pressures are equal (no flow), the rod sits where the topmount carries the
+    gas force −(p − p0)·A_rod, the actuator holds the reaction with the spool open just
+    enough to feed the cross-port leakage, and the integrator holds that spool command.
+    """
+    d = derive(params)
+    c = dict(zip(CONSTANTS, model.constants))
+    oil, gas = (1 - c["gas_fraction"]) / c["reference_density"], c["gas_fraction"] * c["rt_over_m"]
+
+    def v_emu(p):
+        return emulsion_specific_volume(p, c["reference_density"], c["bulk_modulus"], c["atmospheric_pressure"],
+                                        c["gas_fraction"], c["rt_over_m"])
+
+    def pressure_at(stroke):
+        v_reb, v_com = damper.chamber_volumes(stroke, d.rebound_volume_initial, d.compression_volume_initial,
+                                              d.rebound_area, d.compression_area)
+
+        def mismatch(p):
+            m_res = d.oil_mass - (v_reb + v_com) / v_emu(p)
+            return damper.reserve_pressure(m_res, d.gas_mass, c["reserve_volume"], oil, gas, c["rt_over_m"],
+                                           c["atmospheric_pressure"], c["bulk_modulus"]) - p
+        p_ini = params.damper.geometry.gas_pressure
+        return brentq(mismatch, 0.2 * p_ini, 5 * p_ini, xtol=1e-9, rtol=1e-14), v_reb, v_com
+
+    def force_balance(stroke):
+        p = pressure_at(stroke)[0]
+        return c["topmount_stiffness"] * stroke + (p - c["atmospheric_pressure"]) * d.rod_area
+
+    limit = 0.5 * min(-d.rebound_stroke_limit, d.compression_stroke_limit)
+    try:
+        stroke = brentq(force_balance, -limit, limit, xtol=1e-15, rtol=1e-14)
+    except ValueError:
+        raise ParameterError("no static equilibrium of the rod on the topmount within half the stroke: "
+                             f"gas force {(params.damper.geometry.gas_pressure - 1e5) * d.rod_area:.4g} N vs "
+                             f"damper.topmount.stiffness = {params.damper.topmount.stiffness!r} N/m") from None
+    p, v_reb, v_com = pressure_at(stroke)
+    f_d = -(p - c["atmospheric_pressure"]) * d.rod_area
+    dp_act = f_d / c["piston_area"]
+    leak = rig.leakage_flow(dp_act, 0.0, c["leak_cd"], c["leak_area"], c["actuator_density"],
+                            c["transition_pressure"], c["leak_laminar"])
+
+    def flows(z):
+        x_v, p_a = z[0] * 1e-3, z[1] * 1e6
+        q_a, q_b = rig.servo_valve_flows(x_v, p_a, p_a - dp_act, c["supply_pressure"], c["return_pressure"],
+                                         c["valve_cd"], c["port_area"], c["actuator_density"],
+                                         c["transition_pressure"], c["null_width"])
+        return [(q_a - leak) * 1e6, (q_b + leak) * 1e6]
+
+    guess = [0.0, 0.5e-6 * (c["supply_pressure"] + c["return_pressure"] + dp_act)]
+    sol, info, ok, _ = fsolve(flows, guess, full_output=True, xtol=1e-13)
+    if ok != 1:
+        raise ParameterError("the tester finds no rest state: the servo-valve cannot feed the cross-port leakage "
+                             f"({info.get('fvec')})")
+    x_v, p_a = sol[0] * 1e-3, sol[1] * 1e6
+    y = np.zeros(N_STATES)
+    y[0] = stroke
+    y[4] = v_reb / v_emu(p)
+    y[5] = v_com / v_emu(p)
+    y[6], y[7] = p_a, p_a - dp_act
+    y[8] = x_v
+    y[10] = x_v / c["ki"] if c["ki"] > 0 else 0.0
+    if not math.isfinite(y.sum()):
+        raise ParameterError("static equilibrium is not finite; check the parameter set")
+    return y

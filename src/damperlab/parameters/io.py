@@ -1,0 +1,403 @@
+"""Parameter sets as data: TOML in and out, dotted-path access, ``replace`` and hashing.
+
+A parameter file may be partial: it is laid over the default set (the paper's), and every
+value it sets is marked with the file as its source. Values may be written plainly
+(``stiffness = 1.9e5``) or with their source (``stiffness = { value = 1.9e5, source = "…" }``).
+Valve sections may give ``pressure_unit`` / ``flow_unit`` (``bar``, ``l/min``, …) or a
+``csv`` file of two columns; they are converted to SI here.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import difflib
+import functools
+import hashlib
+import math
+import tomllib
+import types
+import typing
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping
+
+from .. import units
+from ..errors import InputError, ParameterError
+from .schema import Damper, ParametricValve, Parameters, ValveTable, Valves
+
+DEFAULT_SET = "czop_wszolek"
+_VALVE_KINDS = {"table": ValveTable, "parametric": ParametricValve}
+_VALVE_EDGE_KEYS = {"pressure_unit", "flow_unit", "csv"}
+
+
+# --------------------------------------------------------------------------- schema walking
+
+def _field_types(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
+def _is_section(tp: Any) -> bool:
+    return isinstance(tp, type) and dataclasses.is_dataclass(tp)
+
+
+def _is_valve(tp: Any) -> bool:
+    return typing.get_origin(tp) in (typing.Union, types.UnionType) and ValveTable in typing.get_args(tp)
+
+
+def to_dict(obj: Any) -> dict[str, Any]:
+    """Nested plain-Python values of a parameter object (tuples become lists)."""
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(obj):
+        if not f.compare:
+            continue
+        value = getattr(obj, f.name)
+        if dataclasses.is_dataclass(value):
+            out[f.name] = to_dict(value)
+        elif isinstance(value, tuple):
+            out[f.name] = list(value)
+        else:
+            out[f.name] = value
+    return out
+
+
+def flatten(params: Any, prefix: str = "") -> dict[str, Any]:
+    """Map every leaf of a parameter object to its dotted path, e.g. ``damper.topmount.stiffness``."""
+    flat: dict[str, Any] = {}
+    for key, value in to_dict(params).items():
+        _flatten_into(flat, prefix + key, value)
+    return flat
+
+
+def _flatten_into(flat: dict[str, Any], path: str, value: Any) -> None:
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _flatten_into(flat, f"{path}.{k}", v)
+    else:
+        flat[path] = value
+
+
+def field_info(path: str) -> dict[str, Any]:
+    """Unit and meaning of the field at a dotted path (``{"unit": …, "doc": …}``)."""
+    cls: Any = Parameters
+    parts = path.split(".")
+    for i, part in enumerate(parts):
+        if _is_valve(cls):
+            cls = ValveTable if part in {f.name for f in dataclasses.fields(ValveTable)} else ParametricValve
+        fmap = {f.name: f for f in dataclasses.fields(cls)}
+        if part not in fmap:
+            raise ParameterError(_unknown(".".join(parts[:i + 1]), part, list(fmap)))
+        f = fmap[part]
+        if i == len(parts) - 1:
+            return {"unit": f.metadata.get("unit", f.metadata.get("unit_array", "")), "doc": f.metadata.get("doc", "")}
+        cls = _field_types(cls)[part]
+    raise ParameterError(f"{path}: not a parameter")
+
+
+def _unknown(path: str, key: str, known: list[str]) -> str:
+    hint = difflib.get_close_matches(key, known, n=1, cutoff=0.5)
+    msg = f"unknown parameter {path!r}"
+    if hint:
+        msg += f"; did you mean {hint[0]!r}?"
+    return msg + f" (known here: {', '.join(sorted(known))})"
+
+
+# --------------------------------------------------------------------------- building
+
+def _build(cls: type, data: Mapping[str, Any], path: str, origin: str) -> Any:
+    if not isinstance(data, Mapping):
+        raise ParameterError(f"{origin}: {path or 'top level'}: expected a table, got {data!r}")
+    types = _field_types(cls)
+    names = [f.name for f in dataclasses.fields(cls) if f.compare]
+    for key in data:
+        if key not in names:
+            raise ParameterError(f"{origin}: " + _unknown(f"{path}{key}", key, names))
+    kwargs: dict[str, Any] = {}
+    for name in names:
+        if name not in data:
+            if name == "kind":
+                continue
+            raise ParameterError(f"{origin}: missing parameter {path}{name!r}")
+        value, tp = data[name], types[name]
+        if _is_section(tp):
+            kwargs[name] = _build(tp, value, f"{path}{name}.", origin)
+        elif _is_valve(tp):
+            kwargs[name] = _build_valve(value, f"{path}{name}.", origin)
+        else:
+            kwargs[name] = value
+    try:
+        return cls(**kwargs)
+    except ParameterError as exc:
+        raise ParameterError(f"{origin}: {path}{exc}") from None
+
+
+def _build_valve(data: Mapping[str, Any], path: str, origin: str) -> Any:
+    if not isinstance(data, Mapping):
+        raise ParameterError(f"{origin}: {path[:-1]}: expected a table, got {data!r}")
+    kind = data.get("kind", "table")
+    if kind not in _VALVE_KINDS:
+        raise ParameterError(f"{origin}: {path}kind = {kind!r}: expected one of {sorted(_VALVE_KINDS)}")
+    return _build(_VALVE_KINDS[kind], data, path, origin)
+
+
+def _convert_valve_units(section: dict[str, Any], path: str, origin: str, base_dir: Path | None) -> None:
+    """Turn edge-only keys of a valve section (units, csv file) into SI tables, in place."""
+    if "csv" in section:
+        csv_path = Path(section.pop("csv"))
+        if base_dir is not None and not csv_path.is_absolute():
+            csv_path = base_dir / csv_path
+        dp, q = read_valve_csv(csv_path)
+        section["delta_p"], section["flow"] = dp, q
+    p_unit = section.pop("pressure_unit", "Pa")
+    q_unit = section.pop("flow_unit", "m^3/s")
+    where = f"{origin}: {path}"
+    fp = units.factor("pressure", p_unit, where + "pressure_unit")
+    fq = units.factor("flow", q_unit, where + "flow_unit")
+    for key, fac in (("delta_p", fp), ("flow", fq)):
+        if key in section:
+            values = section[key]
+            if not isinstance(values, list) or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+                raise ParameterError(f"{where}{key}: expected a list of numbers, got {values!r}")
+            section[key] = [float(v) * fac for v in values]
+
+
+def read_valve_csv(path: str | Path) -> tuple[list[float], list[float]]:
+    """Read a valve characteristic from CSV, converting to SI.
+
+    The file has a header row with two columns ``delta_p [unit]`` and ``flow [unit]``
+    (e.g. ``delta_p [bar],flow [l/min]``); further rows are the points.
+
+    Returns
+    -------
+    delta_p, flow : list of float
+        Pressure drop [Pa] and flow [m^3/s].
+    """
+    path = Path(path)
+    try:
+        with path.open(newline="") as fh:
+            rows = [r for r in csv.reader(fh) if r and any(c.strip() for c in r)]
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read valve table ({exc.strerror})") from None
+    if len(rows) < 3:
+        raise InputError(f"{path}: a valve table needs a header and at least 2 rows, got {len(rows)} rows")
+    header = [h.strip() for h in rows[0]]
+    factors = []
+    for name, kind in zip(("delta_p", "flow"), ("pressure", "flow")):
+        match = [h for h in header if h.split("[")[0].strip() == name]
+        if not match:
+            raise InputError(f"{path}: missing column {name!r} (header: {header})")
+        h = match[0]
+        if "[" not in h or not h.endswith("]"):
+            raise InputError(f"{path}: column {h!r} must state its unit as '{name} [unit]'")
+        factors.append((header.index(h), units.factor(kind, h.split("[", 1)[1][:-1], f"{path}: column {h!r}")))
+    columns: list[list[float]] = [[], []]
+    for line, row in enumerate(rows[1:], start=2):
+        for j, (col, fac) in enumerate(factors):
+            try:
+                value = float(row[col])
+            except (ValueError, IndexError):
+                raise InputError(f"{path}: line {line}, column {header[col]!r}: not a number: {row[col:col + 1]}") from None
+            if not math.isfinite(value):
+                raise InputError(f"{path}: line {line}, column {header[col]!r}: value {value!r} is not finite")
+            columns[j].append(value * fac)
+    return columns[0], columns[1]
+
+
+def _strip_sources(data: Any, path: str, sources: dict[str, str], origin: str, base_dir: Path | None) -> Any:
+    """Remove ``{value, source}`` wrappers, record sources, convert valve units."""
+    if isinstance(data, Mapping):
+        if set(data) <= {"value", "source", "unit"} and "value" in data:
+            sources[path] = str(data.get("source", origin))
+            return data["value"]
+        out = {k: _strip_sources(v, f"{path}.{k}" if path else k, sources, origin, base_dir) for k, v in data.items()}
+        if path.startswith("damper.valves.") and path.count(".") == 2:
+            _convert_valve_units(out, path + ".", origin, base_dir)
+        return out
+    if path:
+        sources[path] = origin
+    return data
+
+
+def _merge(base: dict[str, Any], update: Mapping[str, Any], path: str, origin: str) -> dict[str, Any]:
+    out = dict(base)
+    for key, value in update.items():
+        full = f"{path}{key}"
+        if key not in base:
+            raise ParameterError(f"{origin}: " + _unknown(full, key, list(base)))
+        if isinstance(base[key], dict) and isinstance(value, Mapping):
+            is_valve = full.startswith("damper.valves.") and full.count(".") == 2
+            if is_valve and (set(value) - {"flow_scale"}):
+                out[key] = dict(value)  # a new characteristic replaces the old one whole
+            else:
+                out[key] = _merge(base[key], value, full + ".", origin)
+        else:
+            out[key] = value
+    return out
+
+
+def parameters_from_dict(data: Mapping[str, Any], *, base: Parameters | None = None, origin: str = "dict",
+                         base_dir: Path | None = None, name: str | None = None) -> Parameters:
+    """Build a parameter set from nested values laid over ``base`` (default: the paper's set).
+
+    Parameters
+    ----------
+    data : mapping
+        Nested tables as in the TOML file; values plain or ``{value, source}``.
+    base : Parameters, optional
+        Set that supplies every value not given. ``None`` uses :func:`default_parameters`.
+    origin : str
+        Where the data came from, used as the source of its values and in messages.
+    base_dir : Path, optional
+        Folder against which relative valve ``csv`` paths are resolved.
+    name : str, optional
+        Name of the resulting set (``data["name"]`` or the base's name otherwise).
+    """
+    data = dict(data)
+    set_name = data.pop("name", None) or name
+    sources: dict[str, str] = {}
+    plain = _strip_sources(data, "", sources, origin, base_dir)
+    if base is None:
+        base = default_parameters()
+    merged = _merge(to_dict(base), plain, "", origin)
+    params = _build(Parameters, merged, "", origin)
+    flat, flat_base = flatten(params), flatten(base)
+    merged_sources: dict[str, str] = {}
+    for leaf, value in flat.items():
+        if leaf in sources:
+            merged_sources[leaf] = sources[leaf]
+        elif leaf in flat_base and flat_base[leaf] == value and leaf in base.sources:
+            merged_sources[leaf] = base.sources[leaf]
+        elif not leaf.endswith(".kind"):
+            merged_sources[leaf] = origin
+    return dataclasses.replace(params, name=set_name or base.name, sources=merged_sources)
+
+
+def load_parameters(path: str | Path) -> Parameters:
+    """Load a (possibly partial) TOML parameter file over the default set.
+
+    Raises
+    ------
+    InputError
+        If the file cannot be read or parsed, or a value fails validation; the message
+        names the file, the field and the value.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read parameter file ({exc.strerror})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: not valid TOML: {exc}") from None
+    return parameters_from_dict(data, origin=f"file {path.name}", base_dir=path.parent, name=path.stem)
+
+
+@functools.lru_cache(maxsize=1)
+def default_parameters() -> Parameters:
+    """The paper's parameter set (Tables 1–3) with the documented fill-ins, each value sourced."""
+    text = resources.files("damperlab.parameters").joinpath(f"data/{DEFAULT_SET}.toml").read_text()
+    data = tomllib.loads(text)
+    sources: dict[str, str] = {}
+    plain = _strip_sources(data, "", sources, f"{DEFAULT_SET}.toml", None)
+    plain.pop("name", None)
+    params = _build(Parameters, plain, "", f"{DEFAULT_SET}.toml")
+    flat = flatten(params)
+    missing = [p for p in flat if p not in sources and not p.endswith(".kind")]
+    if missing:
+        raise ParameterError(f"{DEFAULT_SET}.toml: values without a source: {missing}")
+    return dataclasses.replace(params, name=DEFAULT_SET, sources={p: s for p, s in sources.items() if p in flat})
+
+
+# --------------------------------------------------------------------------- changing
+
+def replace(params: Parameters, updates: Mapping[str, Any], *, source: str = "replace()") -> Parameters:
+    """A copy of ``params`` with values changed by dotted path.
+
+    Examples
+    --------
+    >>> p = replace(default_parameters(), {"damper.topmount.stiffness": 2.0e5})
+    """
+    nested: dict[str, Any] = {}
+    for path, value in updates.items():
+        node = nested
+        parts = path.split(".")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+        if dataclasses.is_dataclass(value):
+            value = to_dict(value)
+        node[parts[-1]] = {"value": value, "source": source}
+    return parameters_from_dict(nested, base=params, origin=source)
+
+
+def parameter_hash(params: Parameters) -> str:
+    """Short SHA-256 of the values (not names or sources) of a parameter set."""
+    text = repr(sorted((k, v) for k, v in flatten(params).items()))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+# --------------------------------------------------------------------------- writing
+
+def _format(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_format(v) for v in value) + "]"
+    raise TypeError(f"cannot write {value!r} to TOML")
+
+
+def to_toml(params: Parameters) -> str:
+    """The parameter set as TOML (SI values, full float precision), units and sources as comments.
+
+    ``load_parameters`` of the text gives back an equal set.
+    """
+    lines = [f"# damperlab parameter set {params.name!r} (hash {parameter_hash(params)})",
+             "# SI units throughout; each line: value  # [unit] meaning. Source: ...", "",
+             f"name = {_format(params.name)}"]
+
+    def emit(obj: Any, path: str) -> None:
+        scalars, tables = [], []
+        for f in dataclasses.fields(obj):
+            if not f.compare:
+                continue
+            value = getattr(obj, f.name)
+            (tables if dataclasses.is_dataclass(value) else scalars).append((f, value))
+        if scalars:
+            lines.append("")
+            lines.append(f"[{path}]")
+            doc = (obj.__doc__ or "").strip().splitlines()[0]
+            lines.append(f"# {doc}")
+            for f, value in scalars:
+                full = f"{path}.{f.name}"
+                unit = f.metadata.get("unit", f.metadata.get("unit_array", ""))
+                comment = f"[{unit}] {f.metadata.get('doc', '')}" if unit else f.metadata.get("doc", "")
+                src = params.sources.get(full)
+                if src:
+                    comment += f". Source: {src}"
+                lines.append(f"{f.name} = {_format(value)}  # {comment}".rstrip())
+        for f, value in tables:
+            emit(value, f"{path}.{f.name}" if path else f.name)
+
+    for f in dataclasses.fields(params):
+        if f.compare:
+            emit(getattr(params, f.name), f.name)
+    return "\n".join(lines) + "\n"
+
+
+def save_parameters(params: Parameters, path: str | Path) -> Path:
+    """Write ``params`` as TOML to ``path`` (atomically: a temporary file is renamed)."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(to_toml(params))
+    tmp.replace(path)
+    return path
+
+
+__all__ = ["Damper", "Valves", "default_parameters", "load_parameters", "parameters_from_dict", "replace",
+           "flatten", "field_info", "parameter_hash", "to_toml", "save_parameters", "read_valve_csv", "to_dict"]

@@ -1,0 +1,128 @@
+"""Pressure–flow laws of restrictions: tabulated valves, valve pairs, orifices (eq. 16).
+
+A tabulated characteristic is a monotone piecewise-cubic Hermite curve q(Δp) through the
+measured points (slopes from SciPy's PCHIP), continued linearly beyond the last point.
+A pair of one-directional valves that share a passage (piston rebound/compression, base
+compression/intake) meets at Δp = 0 with different slopes; the pair's net flow is smoothed
+over ``delta`` so that it is exactly zero and C¹ at Δp = 0 and monotone (physics notes §9).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.interpolate import PchipInterpolator
+
+from ._jit import jit
+
+
+@jit
+def table_flow(dp, x, y, d, n):
+    """Flow [m^3/s] of a tabulated valve at pressure drop ``dp`` >= 0 [Pa].
+
+    ``x``, ``y``, ``d`` hold ``n`` breakpoints (Δp [Pa], q [m^3/s], dq/dΔp [m^3/(s Pa)]);
+    x[0] = y[0] = 0. Cubic Hermite between points, linear with the end slope beyond.
+    """
+    if dp >= x[n - 1]:
+        return y[n - 1] + d[n - 1] * (dp - x[n - 1])
+    lo, hi = 0, n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if x[mid] <= dp:
+            lo = mid
+        else:
+            hi = mid
+    h = x[hi] - x[lo]
+    t = (dp - x[lo]) / h
+    t2 = t * t
+    t3 = t2 * t
+    return ((2 * t3 - 3 * t2 + 1) * y[lo] + (t3 - 2 * t2 + t) * h * d[lo]
+            + (-2 * t3 + 3 * t2) * y[hi] + (t3 - t2) * h * d[hi])
+
+
+@jit
+def pair_net_flow(dp, xa, ya, da, na, scale_a, xb, yb, db, nb, scale_b, delta):
+    """Net flow [m^3/s] through a pair of opposed valves, positive in valve a's direction.
+
+    Parameters
+    ----------
+    dp : float
+        Pressure drop in valve a's direction [Pa] (negative drives valve b).
+    xa, ya, da, na, xb, yb, db, nb : arrays, int
+        Tables of valve a and valve b (see :func:`table_flow`).
+    scale_a, scale_b : float
+        Flow scale factors [-].
+    delta : float
+        Smoothing width [Pa] around Δp = 0.
+
+    Notes
+    -----
+    q = q_a(Δp) for Δp > 0, −q_b(−Δp) for Δp < 0, plus ½(g_a − g_b)(√(Δp² + δ²) − δ − |Δp|),
+    g the slopes at zero: zero at Δp = 0, C¹ there, and off by at most ½|g_a − g_b|·δ far away.
+    """
+    if dp >= 0.0:
+        q = scale_a * table_flow(dp, xa, ya, da, na)
+    else:
+        q = -scale_b * table_flow(-dp, xb, yb, db, nb)
+    jump = scale_a * da[0] - scale_b * db[0]
+    return q + 0.5 * jump * (math.sqrt(dp * dp + delta * delta) - delta - abs(dp))
+
+
+@jit
+def odd_table_flow(dp, x, y, d, n, scale):
+    """Flow [m^3/s] of a symmetric restriction (rod guide): sign(Δp)·s·q(|Δp|)."""
+    if dp >= 0.0:
+        return scale * table_flow(dp, x, y, d, n)
+    return -scale * table_flow(-dp, x, y, d, n)
+
+
+@jit
+def orifice_flow(dp, discharge_coefficient, area, density, transition_pressure):
+    """Turbulent orifice flow with a laminar core, Cd·A·√(2/ρ)·Δp/(Δp² + p_cr²)^¼ [m^3/s].
+
+    Tends to Cd·A·√(2|Δp|/ρ)·sign(Δp) for |Δp| >> p_cr and is linear through zero (as the
+    orifice block of Simscape Fluids regularises it).
+    """
+    return (discharge_coefficient * area * math.sqrt(2.0 / density)
+            * dp / math.sqrt(math.sqrt(dp * dp + transition_pressure * transition_pressure)))
+
+
+def table_arrays(delta_p, flow):
+    """Breakpoints and PCHIP slopes of a valve table.
+
+    Returns
+    -------
+    x, y, d : ndarray
+        Δp [Pa], q [m^3/s] and dq/dΔp [m^3/(s Pa)] at the points.
+    """
+    x = np.asarray(delta_p, dtype=float)
+    y = np.asarray(flow, dtype=float)
+    if len(x) == 2:
+        d = np.full(2, (y[1] - y[0]) / (x[1] - x[0]))
+    else:
+        d = PchipInterpolator(x, y).derivative()(x)
+    return x, y, d
+
+
+def parametric_points(bleed_area, discharge_coefficient, crack_pressure, disc_area_gradient, max_disc_area,
+                      laminar_pressure, max_pressure, density, n=80):
+    """Sample the bleed + preloaded-disc law on ``n`` points from 0 to ``max_pressure``.
+
+    A_disc = min(k·softplus(Δp − p_crack), A_max) with a softplus width of 2 % of the
+    cracking pressure (at least 100 Pa), so the lift-off is smooth [J].
+
+    Returns
+    -------
+    delta_p, flow : ndarray
+        Pressure drops [Pa] and flows [m^3/s], strictly increasing from (0, 0).
+    """
+    dp = np.unique(np.concatenate([np.linspace(0.0, max_pressure, n),
+                                   crack_pressure * np.linspace(0.8, 1.2, 9)]))
+    dp = dp[(dp >= 0.0) & (dp <= max_pressure)]
+    width = max(0.02 * crack_pressure, 100.0)
+    lift = width * np.logaddexp(0.0, (dp - crack_pressure) / width)
+    area = bleed_area + np.minimum(disc_area_gradient * lift, max_disc_area)
+    q = discharge_coefficient * area * np.sqrt(2.0 / density) * dp / (dp ** 2 + laminar_pressure ** 2) ** 0.25
+    keep = np.concatenate([[True], np.diff(q) > 0.0])
+    return dp[keep], q[keep]

@@ -1,0 +1,107 @@
+"""``simulate``: run one test of the damper on the tester and return a SimulationResult."""
+
+from __future__ import annotations
+
+import time as _time
+from importlib.metadata import PackageNotFoundError, version
+
+import numpy as np
+
+from .drives import Drive, RandomDrive
+from .errors import SimulationError
+from .model import N_STATES, SIGNAL_NAMES, SIGNALS, compile_parameters, equilibrium_state
+from .parameters import Parameters, default_parameters, parameter_hash
+from .result import SimulationResult
+from .solver import STATUS_MESSAGES, integrate
+
+CHUNK_SECONDS = 1.0  # the integration runs in chunks of this length (progress, fixed so results never depend on it)
+
+
+def _package_version() -> str:
+    try:
+        return version("damperlab")
+    except PackageNotFoundError:  # running from a source tree
+        return "unknown"
+
+
+def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *, output_rate: float | None = None,
+             settle_time: float | None = None, substeps: int = 5, newton_tol: float = 1e-6,
+             progress=None) -> SimulationResult:
+    """Simulate the damper on the servo-hydraulic tester.
+
+    Parameters
+    ----------
+    parameters : Parameters, optional
+        Parameter set; default: the paper's (:func:`damperlab.parameters.default_parameters`).
+    drive : Drive, optional
+        Displacement command; default: the random drive of ``parameters.test``.
+    output_rate : float, optional
+        Sample rate of the returned signals [Hz]; default ``parameters.test.output_rate``.
+    settle_time : float, optional
+        Time simulated from the static equilibrium and discarded before the window [s];
+        default ``parameters.test.settle_time``.
+    substeps : int
+        Implicit solver steps per output sample (5 at 2 kHz: a 10 kHz step).
+    newton_tol : float
+        Newton tolerance of the implicit stages, in units of each state's scale.
+    progress : callable, optional
+        Called as ``progress(done, total)`` in simulated seconds after each chunk.
+
+    Returns
+    -------
+    SimulationResult
+        Signals on ``[0, duration)`` at ``output_rate``.
+
+    Raises
+    ------
+    SimulationError
+        If the solver fails, a state becomes non-finite, or the stroke leaves the damper or
+        the actuator; the message names what happened and when (time from the window start).
+    """
+    params = parameters if parameters is not None else default_parameters()
+    drive = drive if drive is not None else RandomDrive.from_test(params.test)
+    rate = float(output_rate or params.test.output_rate)
+    settle = float(params.test.settle_time if settle_time is None else settle_time)
+    start = _time.perf_counter()
+    model = compile_parameters(params)
+    y = equilibrium_state(params, model)
+    grid = drive.samples(rate, settle)
+    n_settle = int(round(settle * rate))
+    n_window = int(round(drive.duration * rate))
+    chunk = max(1, int(round(CHUNK_SECONDS * rate)))
+    pieces = []
+    total = n_settle + n_window
+    done = 0
+    while done < total:
+        n = min(chunk, (n_settle - done) if done < n_settle else total - done)
+        t_start = (done - n_settle) / rate
+        status, t_end, sig = integrate(model, y, grid, t_start, n, rate, substeps=substeps, newton_tol=newton_tol)
+        if status != 0:
+            raise SimulationError(f"simulation failed at t = {t_end:.5f} s: {STATUS_MESSAGES[status]}", time=t_end)
+        if done >= n_settle:
+            pieces.append(sig)
+        done += n
+        if progress is not None:
+            progress(done / rate, total / rate)
+    signals = np.concatenate(pieces) if pieces else np.empty((0, len(SIGNAL_NAMES)))
+    bad = ~np.isfinite(signals)
+    if bad.any():
+        i, j = np.argwhere(bad)[0]
+        raise SimulationError(f"signal {SIGNAL_NAMES[j]} is not finite at t = {i / rate:.5f} s", time=i / rate)
+    elapsed = _time.perf_counter() - start
+    attrs = {"drive": type(drive).__name__, "drive_settings": _drive_settings(drive), "output_rate": rate,
+             "settle_time": n_settle / rate, "substeps": substeps, "newton_tol": newton_tol,
+             "solver": "SDIRK3 fixed step (numba)", "run_time": elapsed,
+             "parameter_hash": parameter_hash(params), "damperlab_version": _package_version(),
+             "n_states": N_STATES}
+    return SimulationResult(np.arange(n_window) / rate, {name: signals[:, i].copy() for i, name in
+                                                          enumerate(SIGNAL_NAMES)}, dict(SIGNALS), params, attrs)
+
+
+def _drive_settings(drive: Drive) -> dict:
+    settings = {"duration": drive.duration}
+    for key in ("band", "rms", "seed", "amplitude", "frequency", "cycles"):
+        if hasattr(drive, key):
+            value = getattr(drive, key)
+            settings[key] = list(value) if isinstance(value, tuple) else value
+    return settings

@@ -1,0 +1,326 @@
+"""Time integration of the coupled model.
+
+The default integrator is a fixed-step, L-stable, three-stage singly-diagonally-implicit
+Runge–Kutta scheme of order 3 (Alexander 1977), compiled by numba. Its steps are aligned
+to the output grid (``substeps`` per output sample), so it never steps across a kink of
+the sampled drive, and a parameter perturbation does not change the step sequence — what
+finite-difference Jacobians in calibration need. Each stage is solved by a simplified
+Newton iteration with one LU factorisation of I − hγJ reused across stages and steps; the
+Jacobian J (finite differences) is refreshed when Newton converges slowly. A step whose
+Newton iteration fails with a fresh Jacobian is retried as two half steps (recursively).
+
+:func:`integrate_reference` solves the same right-hand side with SciPy's adaptive Radau at
+tight tolerance, as the yardstick of the accuracy tests and the benchmark.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .model import N_SIGNALS, N_STATES, CompiledModel, evaluate
+from .physics._jit import jit
+
+GAMMA = 0.43586652150845899942
+B1 = -(6 * GAMMA ** 2 - 16 * GAMMA + 1) / 4
+B2 = (6 * GAMMA ** 2 - 20 * GAMMA + 5) / 4
+A21 = (1 - GAMMA) / 2
+C2 = (1 + GAMMA) / 2
+
+OK, NEWTON_FAILED, NOT_FINITE, STROKE_LIMIT, ACTUATOR_LIMIT = 0, 1, 2, 3, 4
+STATUS_MESSAGES = {
+    NEWTON_FAILED: "the implicit solver did not converge even with 1/64 of the step",
+    NOT_FINITE: "a state became NaN or infinite",
+    STROKE_LIMIT: "the stroke left the damper (a working-chamber volume reached zero)",
+    ACTUATOR_LIMIT: "the actuator reached the end of its stroke (a chamber volume reached zero)",
+}
+
+
+@jit
+def _lu_factor(a, piv):
+    n = a.shape[0]
+    for k in range(n):
+        p = k
+        big = abs(a[k, k])
+        for i in range(k + 1, n):
+            if abs(a[i, k]) > big:
+                big = abs(a[i, k])
+                p = i
+        piv[k] = p
+        if p != k:
+            for j in range(n):
+                tmp = a[k, j]
+                a[k, j] = a[p, j]
+                a[p, j] = tmp
+        if a[k, k] == 0.0:
+            return False
+        for i in range(k + 1, n):
+            a[i, k] /= a[k, k]
+            f = a[i, k]
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    a[i, j] -= f * a[k, j]
+    return True
+
+
+@jit
+def _lu_solve(lu, piv, b):
+    n = lu.shape[0]
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            tmp = b[k]
+            b[k] = b[p]
+            b[p] = tmp
+    for i in range(n):
+        s = b[i]
+        for j in range(i):
+            s -= lu[i, j] * b[j]
+        b[i] = s
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, n):
+            s -= lu[i, j] * b[j]
+        b[i] = s / lu[i, i]
+
+
+@jit
+def _jacobian(t, y, f0, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, work_y, work_f, sig):
+    n = y.shape[0]
+    for j in range(n):
+        work_y[:] = y
+        h = 1e-7 * max(abs(y[j]), scale[j])
+        work_y[j] = y[j] + h
+        evaluate(t, work_y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, work_f, sig)
+        for i in range(n):
+            jac[i, j] = (work_f[i] - f0[i]) / h
+
+
+@jit
+def _newton_matrix(jac, h, lu, piv):
+    n = jac.shape[0]
+    for i in range(n):
+        for j in range(n):
+            lu[i, j] = -h * GAMMA * jac[i, j]
+        lu[i, i] += 1.0
+    return _lu_factor(lu, piv)
+
+
+@jit
+def _stage(t, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, lu, piv, tol, max_iter,
+           y_out, k_out, res, sig):
+    """Solve Y = base + hγ f(t, Y) by simplified Newton; returns iterations used or −1."""
+    n = base.shape[0]
+    y_out[:] = guess
+    prev = 1e300
+    for it in range(max_iter):
+        evaluate(t, y_out, c, tx, ty, td, tn, scales, t0, dt, xs, vs, k_out, sig)
+        for i in range(n):
+            res[i] = -(y_out[i] - base[i] - h * GAMMA * k_out[i])
+        _lu_solve(lu, piv, res)
+        norm = 0.0
+        for i in range(n):
+            y_out[i] += res[i]
+            e = abs(res[i]) / scale[i]
+            if e > norm:
+                norm = e
+        if not math.isfinite(norm):
+            return -1
+        if norm <= tol:
+            evaluate(t, y_out, c, tx, ty, td, tn, scales, t0, dt, xs, vs, k_out, sig)
+            return it + 1
+        if it > 0 and norm > 0.9 * prev:
+            return -1
+        prev = norm
+    return -1
+
+
+@jit
+def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale,
+               tol, out_start, signals):
+    n = y0.shape[0]
+    y = y0  # advanced in place: the caller's array holds the final state
+    f = np.empty(n)
+    sig = np.empty(signals.shape[1])
+    jac = np.empty((n, n))
+    lu = np.empty((n, n))
+    piv = np.empty(n, dtype=np.int64)
+    wy = np.empty(n)
+    wf = np.empty(n)
+    k1 = np.empty(n)
+    k2 = np.empty(n)
+    k3 = np.empty(n)
+    y1 = np.empty(n)
+    y2 = np.empty(n)
+    y3 = np.empty(n)
+    base = np.empty(n)
+    guess = np.empty(n)
+    res = np.empty(n)
+    # stack of (time, step) pending sub-steps for the retry by halving
+    h_stack = np.empty(64)
+    t = t_start
+    margin = evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, f, sig)
+    _jacobian(t, y, f, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, wy, wf, sig)
+    h_mat = out_dt / substeps
+    _newton_matrix(jac, h_mat, lu, piv)
+    jac_fresh = True
+    n_total = n_out + out_start
+    for k in range(n_total):
+        if k >= out_start:
+            margin = evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, wf, sig)
+            signals[k - out_start, :] = sig
+        for s in range(substeps):
+            t_end = t_start + (k * substeps + s + 1) * (out_dt / substeps)
+            depth = 0
+            h_stack[0] = out_dt / substeps
+            while depth >= 0:
+                h = h_stack[depth]
+                if h != h_mat:
+                    h_mat = h
+                    _newton_matrix(jac, h_mat, lu, piv)
+                ok = True
+                # stage 1
+                for i in range(n):
+                    base[i] = y[i]
+                    guess[i] = y[i] + h * GAMMA * f[i]
+                it = _stage(t + GAMMA * h, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale,
+                            lu, piv, tol, 8, y1, k1, res, sig)
+                if it < 0:
+                    ok = False
+                if ok:
+                    for i in range(n):
+                        base[i] = y[i] + h * A21 * k1[i]
+                        guess[i] = base[i] + h * GAMMA * k1[i]
+                    it2 = _stage(t + C2 * h, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale,
+                                 lu, piv, tol, 8, y2, k2, res, sig)
+                    if it2 < 0:
+                        ok = False
+                    else:
+                        it = max(it, it2)
+                if ok:
+                    for i in range(n):
+                        base[i] = y[i] + h * (B1 * k1[i] + B2 * k2[i])
+                        guess[i] = base[i] + h * GAMMA * k2[i]
+                    it3 = _stage(t + h, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale,
+                                 lu, piv, tol, 8, y3, k3, res, sig)
+                    if it3 < 0:
+                        ok = False
+                    else:
+                        it = max(it, it3)
+                if ok:
+                    t = t + h
+                    y[:] = y3
+                    f[:] = k3
+                    jac_fresh = False
+                    if it > 3:  # slow convergence: refresh J for the next step
+                        _jacobian(t, y, f, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, wy, wf, sig)
+                        _newton_matrix(jac, h_mat, lu, piv)
+                        jac_fresh = True
+                    depth -= 1
+                    for i in range(n):
+                        if not math.isfinite(y[i]):
+                            return NOT_FINITE, t
+                elif not jac_fresh:
+                    evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, f, sig)
+                    _jacobian(t, y, f, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, wy, wf, sig)
+                    _newton_matrix(jac, h_mat, lu, piv)
+                    jac_fresh = True
+                elif depth < 6:
+                    h_stack[depth] = 0.5 * h
+                    h_stack[depth + 1] = 0.5 * h
+                    depth += 1
+                else:
+                    return NEWTON_FAILED, t
+            t = t_end  # remove round-off drift: steps stay on the output grid
+        margin = evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, wf, sig)
+        if margin <= 0.0:
+            return STROKE_LIMIT, t
+        if sig[31] <= 0.0 or sig[32] <= 0.0:
+            return ACTUATOR_LIMIT, t
+    return OK, t
+
+
+def integrate(model: CompiledModel, y0: np.ndarray, drive_grid: tuple, t_start: float, n_out: int,
+              out_rate: float, *, substeps: int = 5, newton_tol: float = 1e-6, out_start: int = 0):
+    """Integrate from ``t_start`` and sample every signal on the output grid.
+
+    Parameters
+    ----------
+    model : CompiledModel
+        Packed parameters.
+    y0 : ndarray
+        State at ``t_start``; overwritten with the state reached.
+    drive_grid : tuple
+        ``(t0, dt, x, v)`` of the command (see :meth:`damperlab.drives.Drive.samples`).
+    t_start : float
+        Start time [s] (negative during the settling period).
+    n_out : int
+        Number of output samples kept.
+    out_rate : float
+        Output rate [Hz].
+    substeps : int
+        Solver steps per output interval (default 5: 10 kHz at 2 kHz output).
+    newton_tol : float
+        Newton tolerance in units of each state's scale (``CompiledModel.state_scale``: for
+        the masses the mass change that moves the pressure by 1 bar).
+    out_start : int
+        Number of output intervals integrated before the first kept sample.
+
+    Returns
+    -------
+    status : int
+        0 on success, else a key of :data:`STATUS_MESSAGES`.
+    t_fail : float
+        Time reached [s] (the failure time when status != 0).
+    signals : ndarray, shape (n_out, N_SIGNALS)
+    """
+    t0, dt, xs, vs = drive_grid
+    signals = np.full((n_out, N_SIGNALS), np.nan)
+    status, t_end = _integrate(y0, float(t_start), int(n_out), int(substeps),
+                               1.0 / out_rate, model.constants, model.table_x, model.table_y, model.table_d,
+                               model.table_n, model.scales, float(t0), float(dt), xs, vs, model.state_scale,
+                               float(newton_tol), int(out_start), signals)
+    return status, t_end, signals
+
+
+def rhs_function(model: CompiledModel, drive_grid: tuple):
+    """``f(t, y)`` of the model as a Python callable (for SciPy's integrators)."""
+    t0, dt, xs, vs = drive_grid
+    sig = np.empty(N_SIGNALS)
+    args = (model.constants, model.table_x, model.table_y, model.table_d, model.table_n, model.scales,
+            float(t0), float(dt), xs, vs)
+
+    def f(t, y):
+        dy = np.empty(N_STATES)
+        evaluate(t, y, *args, dy, sig)
+        return dy
+    return f
+
+
+def signals_at(model: CompiledModel, drive_grid: tuple, times: np.ndarray, states: np.ndarray) -> np.ndarray:
+    """Every signal at given times and states (shape (n, N_STATES)) → (n, N_SIGNALS)."""
+    t0, dt, xs, vs = drive_grid
+    out = np.empty((len(times), N_SIGNALS))
+    dy = np.empty(N_STATES)
+    for i, (t, y) in enumerate(zip(times, states)):
+        evaluate(t, np.ascontiguousarray(y), model.constants, model.table_x, model.table_y, model.table_d,
+                 model.table_n, model.scales, float(t0), float(dt), xs, vs, dy, out[i])
+    return out
+
+
+def integrate_reference(model: CompiledModel, y0: np.ndarray, drive_grid: tuple, t_start: float, n_out: int,
+                        out_rate: float, *, rtol: float = 1e-10, method: str = "Radau", out_start: int = 0):
+    """The same problem by SciPy's adaptive ``solve_ivp`` at tight tolerance (reference only).
+
+    Returns the signals on the output grid, shape (n_out, N_SIGNALS). Raises RuntimeError
+    if SciPy reports a failure.
+    """
+    f = rhs_function(model, drive_grid)
+    times = t_start + (out_start + np.arange(n_out)) / out_rate
+    sol = solve_ivp(f, (t_start, times[-1]), np.asarray(y0, dtype=float), method=method, t_eval=times,
+                    rtol=rtol, atol=rtol * model.state_scale)
+    if sol.status != 0:
+        raise RuntimeError(f"reference solver failed: {sol.message}")
+    return signals_at(model, drive_grid, sol.t, sol.y.T)

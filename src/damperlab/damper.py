@@ -55,18 +55,11 @@ def valve_flows(p_reb, p_com, p_res, tx, ty, td, tn, scales, delta):
     ``tx, ty, td, tn`` are the five tables in the order of ``VALVE_NAMES``, ``scales`` their
     flow scale factors, ``delta`` the smoothing width [Pa] of a valve pair at Δp = 0.
     """
-    q_piston = pair_net_flow(p_reb - p_com,
-                             tx[PISTON_REBOUND], ty[PISTON_REBOUND], td[PISTON_REBOUND], tn[PISTON_REBOUND],
-                             scales[PISTON_REBOUND],
-                             tx[PISTON_COMPRESSION], ty[PISTON_COMPRESSION], td[PISTON_COMPRESSION],
-                             tn[PISTON_COMPRESSION], scales[PISTON_COMPRESSION], delta)
-    q_base = pair_net_flow(p_com - p_res,
-                           tx[BASE_COMPRESSION], ty[BASE_COMPRESSION], td[BASE_COMPRESSION], tn[BASE_COMPRESSION],
-                           scales[BASE_COMPRESSION],
-                           tx[BASE_INTAKE], ty[BASE_INTAKE], td[BASE_INTAKE], tn[BASE_INTAKE],
-                           scales[BASE_INTAKE], delta)
-    q_rg = odd_table_flow(p_reb - p_res, tx[ROD_GUIDE], ty[ROD_GUIDE], td[ROD_GUIDE], tn[ROD_GUIDE],
-                          scales[ROD_GUIDE])
+    q_piston = pair_net_flow(p_reb - p_com, tx, ty, td, PISTON_REBOUND, tn[PISTON_REBOUND], scales[PISTON_REBOUND],
+                             PISTON_COMPRESSION, tn[PISTON_COMPRESSION], scales[PISTON_COMPRESSION], delta)
+    q_base = pair_net_flow(p_com - p_res, tx, ty, td, BASE_COMPRESSION, tn[BASE_COMPRESSION], scales[BASE_COMPRESSION],
+                           BASE_INTAKE, tn[BASE_INTAKE], scales[BASE_INTAKE], delta)
+    q_rg = odd_table_flow(p_reb - p_res, tx, ty, td, ROD_GUIDE, tn[ROD_GUIDE], scales[ROD_GUIDE])
     return q_piston, q_base, q_rg
 
 

@@ -99,39 +99,42 @@ def _jacobian(t, y, f0, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, w
 
 
 @jit
-def _newton_matrix(jac, h, lu, piv):
+def _newton_matrix(jac, h, scale, lu, piv):
+    """Factorise I − hγJ in scaled states z = y/scale (the unscaled matrix has cond ~1e14)."""
     n = jac.shape[0]
     for i in range(n):
         for j in range(n):
-            lu[i, j] = -h * GAMMA * jac[i, j]
+            lu[i, j] = -h * GAMMA * jac[i, j] * scale[j] / scale[i]
         lu[i, i] += 1.0
     return _lu_factor(lu, piv)
 
 
 @jit
 def _stage(t, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, lu, piv, tol, max_iter,
-           y_out, k_out, res, sig):
+           y_out, k_out, res, sig, stats):
     """Solve Y = base + hγ f(t, Y) by simplified Newton; returns iterations used or −1."""
     n = base.shape[0]
     y_out[:] = guess
     prev = 1e300
     for it in range(max_iter):
         evaluate(t, y_out, c, tx, ty, td, tn, scales, t0, dt, xs, vs, k_out, sig)
+        stats[0] += 1
         for i in range(n):
-            res[i] = -(y_out[i] - base[i] - h * GAMMA * k_out[i])
+            res[i] = -(y_out[i] - base[i] - h * GAMMA * k_out[i]) / scale[i]
         _lu_solve(lu, piv, res)
         norm = 0.0
         for i in range(n):
-            y_out[i] += res[i]
-            e = abs(res[i]) / scale[i]
+            y_out[i] += res[i] * scale[i]
+            e = abs(res[i])
             if e > norm:
                 norm = e
         if not math.isfinite(norm):
             return -1
         if norm <= tol:
-            evaluate(t, y_out, c, tx, ty, td, tn, scales, t0, dt, xs, vs, k_out, sig)
+            for i in range(n):  # the stage derivative from the stage equation, not one more f-call
+                k_out[i] = (y_out[i] - base[i]) / (h * GAMMA)
             return it + 1
-        if it > 0 and norm > 0.9 * prev:
+        if it > 1 and norm > prev:  # diverging
             return -1
         prev = norm
     return -1
@@ -139,7 +142,7 @@ def _stage(t, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, 
 
 @jit
 def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale,
-               tol, out_start, signals):
+               tol, out_start, signals, stats):
     n = y0.shape[0]
     y = y0  # advanced in place: the caller's array holds the final state
     f = np.empty(n)
@@ -158,13 +161,13 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
     base = np.empty(n)
     guess = np.empty(n)
     res = np.empty(n)
-    # stack of (time, step) pending sub-steps for the retry by halving
+    # pending sub-step lengths of the retry by halving (top of the stack = depth)
     h_stack = np.empty(64)
     t = t_start
     margin = evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, f, sig)
     _jacobian(t, y, f, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, wy, wf, sig)
     h_mat = out_dt / substeps
-    _newton_matrix(jac, h_mat, lu, piv)
+    _newton_matrix(jac, h_mat, scale, lu, piv)
     jac_fresh = True
     n_total = n_out + out_start
     for k in range(n_total):
@@ -179,14 +182,14 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                 h = h_stack[depth]
                 if h != h_mat:
                     h_mat = h
-                    _newton_matrix(jac, h_mat, lu, piv)
+                    _newton_matrix(jac, h_mat, scale, lu, piv)
                 ok = True
                 # stage 1
                 for i in range(n):
                     base[i] = y[i]
                     guess[i] = y[i] + h * GAMMA * f[i]
                 it = _stage(t + GAMMA * h, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale,
-                            lu, piv, tol, 8, y1, k1, res, sig)
+                            lu, piv, tol, 8, y1, k1, res, sig, stats)
                 if it < 0:
                     ok = False
                 if ok:
@@ -194,7 +197,7 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                         base[i] = y[i] + h * A21 * k1[i]
                         guess[i] = base[i] + h * GAMMA * k1[i]
                     it2 = _stage(t + C2 * h, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale,
-                                 lu, piv, tol, 8, y2, k2, res, sig)
+                                 lu, piv, tol, 8, y2, k2, res, sig, stats)
                     if it2 < 0:
                         ok = False
                     else:
@@ -204,7 +207,7 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                         base[i] = y[i] + h * (B1 * k1[i] + B2 * k2[i])
                         guess[i] = base[i] + h * GAMMA * k2[i]
                     it3 = _stage(t + h, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale,
-                                 lu, piv, tol, 8, y3, k3, res, sig)
+                                 lu, piv, tol, 8, y3, k3, res, sig, stats)
                     if it3 < 0:
                         ok = False
                     else:
@@ -214,10 +217,12 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                     y[:] = y3
                     f[:] = k3
                     jac_fresh = False
-                    if it > 3:  # slow convergence: refresh J for the next step
+                    if it > 3:  # slow convergence: refresh J (about an exact f) for the next step
+                        evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, f, sig)
                         _jacobian(t, y, f, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, wy, wf, sig)
-                        _newton_matrix(jac, h_mat, lu, piv)
+                        _newton_matrix(jac, h_mat, scale, lu, piv)
                         jac_fresh = True
+                        stats[1] += 1
                     depth -= 1
                     for i in range(n):
                         if not math.isfinite(y[i]):
@@ -225,9 +230,11 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                 elif not jac_fresh:
                     evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, f, sig)
                     _jacobian(t, y, f, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, wy, wf, sig)
-                    _newton_matrix(jac, h_mat, lu, piv)
+                    _newton_matrix(jac, h_mat, scale, lu, piv)
                     jac_fresh = True
+                    stats[1] += 1
                 elif depth < 6:
+                    stats[2] += 1
                     h_stack[depth] = 0.5 * h
                     h_stack[depth + 1] = 0.5 * h
                     depth += 1
@@ -243,7 +250,8 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
 
 
 def integrate(model: CompiledModel, y0: np.ndarray, drive_grid: tuple, t_start: float, n_out: int,
-              out_rate: float, *, substeps: int = 5, newton_tol: float = 1e-6, out_start: int = 0):
+              out_rate: float, *, substeps: int = 4, newton_tol: float = 1e-4, out_start: int = 0,
+              stats: np.ndarray | None = None):
     """Integrate from ``t_start`` and sample every signal on the output grid.
 
     Parameters
@@ -261,12 +269,15 @@ def integrate(model: CompiledModel, y0: np.ndarray, drive_grid: tuple, t_start: 
     out_rate : float
         Output rate [Hz].
     substeps : int
-        Solver steps per output interval (default 5: 10 kHz at 2 kHz output).
+        Solver steps per output interval (default 4: 8 kHz at 2 kHz output).
     newton_tol : float
         Newton tolerance in units of each state's scale (``CompiledModel.state_scale``: for
         the masses the mass change that moves the pressure by 1 bar).
     out_start : int
         Number of output intervals integrated before the first kept sample.
+    stats : ndarray of int64, optional
+        Counters incremented in place: right-hand-side evaluations in Newton iterations,
+        Jacobian refreshes, step halvings.
 
     Returns
     -------
@@ -278,10 +289,11 @@ def integrate(model: CompiledModel, y0: np.ndarray, drive_grid: tuple, t_start: 
     """
     t0, dt, xs, vs = drive_grid
     signals = np.full((n_out, N_SIGNALS), np.nan)
+    stats = np.zeros(3, dtype=np.int64) if stats is None else stats
     status, t_end = _integrate(y0, float(t_start), int(n_out), int(substeps),
                                1.0 / out_rate, model.constants, model.table_x, model.table_y, model.table_d,
                                model.table_n, model.scales, float(t0), float(dt), xs, vs, model.state_scale,
-                               float(newton_tol), int(out_start), signals)
+                               float(newton_tol), int(out_start), signals, stats)
     return status, t_end, signals
 
 

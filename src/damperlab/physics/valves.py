@@ -18,39 +18,43 @@ from ._jit import jit
 
 
 @jit
-def table_flow(dp, x, y, d, n):
-    """Flow [m^3/s] of a tabulated valve at pressure drop ``dp`` >= 0 [Pa].
+def table_flow(dp, x, y, d, row, n):
+    """Flow [m^3/s] of tabulated valve ``row`` at pressure drop ``dp`` >= 0 [Pa].
 
-    ``x``, ``y``, ``d`` hold ``n`` breakpoints (Δp [Pa], q [m^3/s], dq/dΔp [m^3/(s Pa)]);
-    x[0] = y[0] = 0. Cubic Hermite between points, linear with the end slope beyond.
+    ``x``, ``y``, ``d`` (2-D, one table per row) hold ``n`` breakpoints (Δp [Pa], q [m^3/s],
+    dq/dΔp [m^3/(s Pa)]); x[row, 0] = y[row, 0] = 0. Cubic Hermite between points, linear
+    with the end slope beyond the last.
     """
-    if dp >= x[n - 1]:
-        return y[n - 1] + d[n - 1] * (dp - x[n - 1])
-    lo, hi = 0, n - 1
+    last = n - 1
+    if dp >= x[row, last]:
+        return y[row, last] + d[row, last] * (dp - x[row, last])
+    lo, hi = 0, last
     while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if x[mid] <= dp:
+        mid = (lo + hi) >> 1
+        if x[row, mid] <= dp:
             lo = mid
         else:
             hi = mid
-    h = x[hi] - x[lo]
-    t = (dp - x[lo]) / h
+    h = x[row, hi] - x[row, lo]
+    t = (dp - x[row, lo]) / h
     t2 = t * t
     t3 = t2 * t
-    return ((2 * t3 - 3 * t2 + 1) * y[lo] + (t3 - 2 * t2 + t) * h * d[lo]
-            + (-2 * t3 + 3 * t2) * y[hi] + (t3 - t2) * h * d[hi])
+    return ((2 * t3 - 3 * t2 + 1) * y[row, lo] + (t3 - 2 * t2 + t) * h * d[row, lo]
+            + (-2 * t3 + 3 * t2) * y[row, hi] + (t3 - t2) * h * d[row, hi])
 
 
 @jit
-def pair_net_flow(dp, xa, ya, da, na, scale_a, xb, yb, db, nb, scale_b, delta):
+def pair_net_flow(dp, x, y, d, a, na, scale_a, b, nb, scale_b, delta):
     """Net flow [m^3/s] through a pair of opposed valves, positive in valve a's direction.
 
     Parameters
     ----------
     dp : float
         Pressure drop in valve a's direction [Pa] (negative drives valve b).
-    xa, ya, da, na, xb, yb, db, nb : arrays, int
-        Tables of valve a and valve b (see :func:`table_flow`).
+    x, y, d : 2-D arrays
+        Valve tables, one per row (see :func:`table_flow`).
+    a, na, b, nb : int
+        Rows and point counts of valve a and valve b.
     scale_a, scale_b : float
         Flow scale factors [-].
     delta : float
@@ -62,19 +66,19 @@ def pair_net_flow(dp, xa, ya, da, na, scale_a, xb, yb, db, nb, scale_b, delta):
     g the slopes at zero: zero at Δp = 0, C¹ there, and off by at most ½|g_a − g_b|·δ far away.
     """
     if dp >= 0.0:
-        q = scale_a * table_flow(dp, xa, ya, da, na)
+        q = scale_a * table_flow(dp, x, y, d, a, na)
     else:
-        q = -scale_b * table_flow(-dp, xb, yb, db, nb)
-    jump = scale_a * da[0] - scale_b * db[0]
+        q = -scale_b * table_flow(-dp, x, y, d, b, nb)
+    jump = scale_a * d[a, 0] - scale_b * d[b, 0]
     return q + 0.5 * jump * (math.sqrt(dp * dp + delta * delta) - delta - abs(dp))
 
 
 @jit
-def odd_table_flow(dp, x, y, d, n, scale):
+def odd_table_flow(dp, x, y, d, row, n, scale):
     """Flow [m^3/s] of a symmetric restriction (rod guide): sign(Δp)·s·q(|Δp|)."""
     if dp >= 0.0:
-        return scale * table_flow(dp, x, y, d, n)
-    return -scale * table_flow(-dp, x, y, d, n)
+        return scale * table_flow(dp, x, y, d, row, n)
+    return -scale * table_flow(-dp, x, y, d, row, n)
 
 
 @jit

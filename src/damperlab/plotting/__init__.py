@@ -1,0 +1,1 @@
+"""Figures of damperlab results (matplotlib, an optional dependency imported by each function)."""

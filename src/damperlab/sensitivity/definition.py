@@ -1,0 +1,249 @@
+"""A study definition: factors, ranges, bands, drive seed, PSD scale, Morris/Sobol settings.
+
+The default is the paper's study (Table 4, section 4). A TOML file changes any part::
+
+    name = "valves only"
+    psd_scale = "log"            # "log" (log10 PSD, default) or "linear"
+    seed = 0                     # seed of the random drive (default: the parameter set's)
+    frequency_range = [0, 500]   # analysed bins [Hz]
+    bands = [[0, 70], [70, 500]] # or "default" or "third-octave"
+
+    [ranges]                     # one-at-a-time multipliers (min, max)
+    low = [0.9, 1.1]
+
+    [[factors]]
+    name = "piston_rebound_valve"
+    paths = ["damper.valves.piston_rebound.flow_scale"]
+    label = "Rebound piston valve"
+
+    [[global.factors]]           # Morris/Sobol factors; default: the factors above with
+    name = "rod_bore"            # the bounds of their widest range
+    paths = ["damper.geometry.rod_diameter", "damper.geometry.bore_diameter"]
+    bounds = [0.7, 1.3]
+
+    [morris]                     # see MorrisMethod
+    trajectories = 10
+    [sobol]                      # see SobolMethod
+    base_samples = 64
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+from ..drives import RandomDrive
+from ..errors import InputError
+from ..parameters import Parameters, replace
+from .factors import DEFAULT_BANDS, GLOBAL_FACTORS, PAPER_FACTORS, PAPER_RANGES, Band, Factor, Range, parse_bands
+from .global_sa import MorrisMethod, SobolMethod
+from .response import SimulatedPSD
+
+PSD_SCALES = {"log": "log10 PSD", "linear": "linear PSD"}
+
+
+@dataclass(frozen=True)
+class StudyDefinition:
+    """Everything that defines a sensitivity study besides the nominal parameter set.
+
+    Parameters
+    ----------
+    name : str
+        Name of the study (in every output).
+    factors : tuple of Factor
+        One-at-a-time factors (default: the paper's Table 4).
+    ranges : tuple of Range
+        One-at-a-time ranges (default: low ×0.9/×1.1 and high ×0.7/×1.3).
+    bands : tuple of Band
+        Frequency bands for aggregation and band rms [Hz].
+    psd_scale : {"log", "linear"}
+        A in eqs. 20–21: log10 of the PSD (default) or the PSD itself.
+    frequency_range : tuple of float
+        Bins analysed by the one-at-a-time study [Hz] (paper: 0–500 Hz).
+    seed : int, optional
+        Seed of the random drive; None: ``parameters.test.seed``.
+    global_factors : tuple of Factor
+        Factors of the Morris/Sobol studies, with bounds.
+    morris : MorrisMethod
+        Morris settings.
+    sobol : SobolMethod
+        Sobol settings.
+    """
+
+    name: str = "czop_wszolek_table4"
+    factors: tuple[Factor, ...] = PAPER_FACTORS
+    ranges: tuple[Range, ...] = PAPER_RANGES
+    bands: tuple[Band, ...] = DEFAULT_BANDS
+    psd_scale: str = "log"
+    frequency_range: tuple[float, float] = (0.0, 500.0)
+    seed: int | None = None
+    global_factors: tuple[Factor, ...] = GLOBAL_FACTORS
+    morris: MorrisMethod = MorrisMethod()
+    sobol: SobolMethod = SobolMethod()
+
+    def __post_init__(self) -> None:
+        for name in ("factors", "ranges", "bands", "global_factors"):
+            object.__setattr__(self, name, tuple(getattr(self, name)))
+        if self.psd_scale not in PSD_SCALES:
+            raise InputError(f"psd_scale must be one of {', '.join(PSD_SCALES)}, got {self.psd_scale!r}")
+        lo, hi = (float(v) for v in self.frequency_range)
+        if not (0 <= lo < hi and math.isfinite(hi)):
+            raise InputError(f"frequency_range must satisfy 0 <= low < high [Hz], got {self.frequency_range!r}")
+        object.__setattr__(self, "frequency_range", (lo, hi))
+        if self.seed is not None and (isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0):
+            raise InputError(f"seed must be a non-negative integer, got {self.seed!r}")
+        if not self.bands:
+            raise InputError("a study needs at least one band")
+        for kind, items in (("factor", self.factors), ("range", self.ranges), ("band", self.bands),
+                            ("global factor", self.global_factors)):
+            names = [item.name for item in items]
+            dup = sorted({n for n in names if names.count(n) > 1})
+            if dup:
+                raise InputError(f"{kind} names must be unique; repeated: {', '.join(dup)}")
+        known = [r.name for r in self.ranges]
+        for factor in self.factors:
+            for r in factor.ranges or ():
+                if r not in known:
+                    raise InputError(_unknown(f"factor {factor.name!r}: range", r, known))
+        unbounded = [f.name for f in self.global_factors if f.bounds is None]
+        if unbounded:
+            raise InputError(f"global factors need bounds: {', '.join(unbounded)}")
+
+    @property
+    def psd_label(self) -> str:
+        """``"log10 PSD"`` or ``"linear PSD"``, for titles and tables."""
+        return PSD_SCALES[self.psd_scale]
+
+    def factors_in(self, range_name: str) -> tuple[Factor, ...]:
+        """The one-at-a-time factors that take part in a range."""
+        return tuple(f for f in self.factors if f.ranges is None or range_name in f.ranges)
+
+    def with_ranges(self, names: list[str]) -> "StudyDefinition":
+        """The same study restricted to the named one-at-a-time ranges."""
+        known = [r.name for r in self.ranges]
+        for name in names:
+            if name not in known:
+                raise InputError(_unknown("range", name, known))
+        return dataclasses.replace(self, ranges=tuple(r for r in self.ranges if r.name in names),
+                                   factors=tuple(dataclasses.replace(f, ranges=tuple(x for x in f.ranges if x in names))
+                                                 if f.ranges is not None else f for f in self.factors))
+
+    def drive(self, parameters: Parameters) -> RandomDrive:
+        """The random drive of every run: the parameter set's test, with the study's seed if set."""
+        test = parameters.test if self.seed is None else replace(parameters, {"test.seed": self.seed}).test
+        return RandomDrive.from_test(test)
+
+    def response(self, parameters: Parameters) -> SimulatedPSD:
+        """The default response: rod acceleration PSD (paper's Welch preset) under :meth:`drive`."""
+        return SimulatedPSD(self.drive(parameters))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data that :func:`study_from_dict` turns back into this definition."""
+        return {"name": self.name, "psd_scale": self.psd_scale, "seed": self.seed,
+                "frequency_range": list(self.frequency_range),
+                "bands": [[b.low, b.high, b.name] for b in self.bands],
+                "ranges": {r.name: [r.low, r.high] for r in self.ranges},
+                "factors": [f.to_dict() for f in self.factors],
+                "global": {"factors": [f.to_dict() for f in self.global_factors]},
+                "morris": dataclasses.asdict(self.morris), "sobol": dataclasses.asdict(self.sobol)}
+
+
+def _unknown(what: str, name: str, known: list[str]) -> str:
+    hint = difflib.get_close_matches(name, known, n=1, cutoff=0.5)
+    return f"unknown {what} {name!r}" + (f"; did you mean {hint[0]!r}?" if hint else "") + \
+        f" (known: {', '.join(known) or 'none'})"
+
+
+def _check_keys(data: Mapping[str, Any], allowed: tuple[str, ...], where: str) -> None:
+    if not isinstance(data, Mapping):
+        raise InputError(f"{where}: expected a table, got {data!r}")
+    for key in data:
+        if key not in allowed:
+            raise InputError(_unknown(f"key in {where}:", key, list(allowed)))
+
+
+def _factor(data: Mapping[str, Any], where: str) -> Factor:
+    _check_keys(data, ("name", "path", "paths", "label", "category", "ranges", "bounds", "group"), where)
+    if "name" not in data or ("path" in data) == ("paths" in data):
+        raise InputError(f"{where}: a factor needs a name and either path or paths")
+    paths = [data["path"]] if "path" in data else data["paths"]
+    bounds = data.get("bounds")
+    if bounds is not None and (not isinstance(bounds, (list, tuple)) or len(bounds) != 2):
+        raise InputError(f"{where}: bounds must be [low, high] multipliers, got {bounds!r}")
+    return Factor(data["name"], tuple(paths), data.get("label", ""), data.get("category", ""),
+                  tuple(data["ranges"]) if "ranges" in data else None,
+                  tuple(bounds) if bounds is not None else None, data.get("group"))
+
+
+def _bands(spec: Any) -> tuple[Band, ...]:
+    if isinstance(spec, list) and spec and all(isinstance(b, (list, tuple)) and len(b) == 3 for b in spec):
+        return tuple(Band(str(name), lo, hi) for lo, hi, name in spec)
+    return parse_bands(spec)
+
+
+def _widest(factor: Factor, ranges: tuple[Range, ...]) -> Factor:
+    if factor.bounds is not None:
+        return factor
+    own = [r for r in ranges if factor.ranges is None or r.name in factor.ranges]
+    if not own:
+        raise InputError(f"factor {factor.name!r} takes part in no range; give it bounds for global studies")
+    return dataclasses.replace(factor, bounds=(min(r.low for r in own), max(r.high for r in own)))
+
+
+def study_from_dict(data: Mapping[str, Any], origin: str = "study") -> StudyDefinition:
+    """A :class:`StudyDefinition` from plain data (a parsed TOML file or :meth:`StudyDefinition.to_dict`).
+
+    Missing parts take the paper's defaults; if ``factors`` is given but ``global.factors`` is
+    not, the global factors are those factors over the bounds of their widest range.
+    """
+    _check_keys(data, ("name", "psd_scale", "seed", "frequency_range", "bands", "ranges", "factors",
+                       "global", "morris", "sobol"), origin)
+    kwargs: dict[str, Any] = {}
+    for key in ("name", "psd_scale", "seed"):
+        if key in data:
+            kwargs[key] = data[key]
+    if "frequency_range" in data:
+        kwargs["frequency_range"] = tuple(data["frequency_range"])
+    if "bands" in data:
+        kwargs["bands"] = _bands(data["bands"])
+    if "ranges" in data:
+        if not isinstance(data["ranges"], Mapping):
+            raise InputError(f"{origin}: ranges must be a table of name = [low, high], got {data['ranges']!r}")
+        try:
+            kwargs["ranges"] = tuple(Range(name, *pair) for name, pair in data["ranges"].items())
+        except TypeError:
+            raise InputError(f"{origin}: each range is [low, high] multipliers, got {data['ranges']!r}") from None
+    if "factors" in data:
+        kwargs["factors"] = tuple(_factor(f, f"{origin}: factors[{i}]") for i, f in enumerate(data["factors"]))
+    section = data.get("global", {})
+    _check_keys(section, ("factors",), f"{origin}: global")
+    if "factors" in section:
+        kwargs["global_factors"] = tuple(_factor(f, f"{origin}: global.factors[{i}]")
+                                         for i, f in enumerate(section["factors"]))
+    elif "factors" in kwargs:
+        ranges = kwargs.get("ranges", PAPER_RANGES)
+        kwargs["global_factors"] = tuple(_widest(f, ranges) for f in kwargs["factors"])
+    for key, cls in (("morris", MorrisMethod), ("sobol", SobolMethod)):
+        if key in data:
+            names = tuple(f.name for f in dataclasses.fields(cls))
+            _check_keys(data[key], names, f"{origin}: {key}")
+            kwargs[key] = cls(**data[key])
+    return StudyDefinition(**kwargs)
+
+
+def load_study(path: str | Path) -> StudyDefinition:
+    """Read a study definition from a TOML file (see the module docstring for the format)."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such study file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: not valid TOML ({exc})") from None
+    return study_from_dict(data, origin=str(path))
+

@@ -1,0 +1,202 @@
+"""Factors, level ranges and frequency bands of a sensitivity study, with the paper's defaults.
+
+A factor scales one or more parameters (dotted paths of a :class:`damperlab.Parameters`) by
+the same multiplier of their nominal values; several paths in one factor vary together
+(e.g. rod and bore diameter, keeping the rod/bore ratio). Geometry factors change every
+derived area and volume, since those are computed from the primary dimensions.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+from ..errors import InputError
+from ..spectra import third_octave_bands
+
+
+@dataclass(frozen=True)
+class Factor:
+    """One factor of a study.
+
+    Parameters
+    ----------
+    name : str
+        Short identifier, e.g. ``"topmount_stiffness"`` (used in files and tables).
+    paths : tuple of str
+        Dotted parameter paths scaled together by the factor's multiplier.
+    label : str
+        Name for figures; default ``name``.
+    category : str
+        Grouping for display (the paper's "geometry", "internal", "external").
+    ranges : tuple of str, optional
+        One-at-a-time ranges the factor takes part in; None: all ranges of the study.
+    bounds : tuple of float, optional
+        Multiplier range [-] of the factor in Morris/Sobol studies (uniform between the
+        bounds); None: the widest of its one-at-a-time ranges.
+    group : str, optional
+        SALib group: factors sharing a group are moved together by the sampler and get
+        one index.
+    """
+
+    name: str
+    paths: tuple[str, ...]
+    label: str = ""
+    category: str = ""
+    ranges: tuple[str, ...] | None = None
+    bounds: tuple[float, float] | None = None
+    group: str | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name.strip() or any(c in self.name for c in " ,/\\"):
+            raise InputError(f"factor name {self.name!r}: need a non-empty name without spaces, commas or slashes")
+        paths = (self.paths,) if isinstance(self.paths, str) else tuple(self.paths)
+        if not paths or not all(isinstance(p, str) and p for p in paths):
+            raise InputError(f"factor {self.name!r}: paths must be one or more dotted parameter paths, got {self.paths!r}")
+        object.__setattr__(self, "paths", paths)
+        object.__setattr__(self, "label", self.label or self.name)
+        if self.ranges is not None:
+            object.__setattr__(self, "ranges", tuple(self.ranges))
+        if self.bounds is not None:
+            low, high = (float(b) for b in self.bounds)
+            if not (math.isfinite(low) and math.isfinite(high) and low < high):
+                raise InputError(f"factor {self.name!r}: bounds must be finite with low < high, got {self.bounds!r}")
+            object.__setattr__(self, "bounds", (low, high))
+
+    def changes(self, nominal: Mapping[str, Any], multiplier: float) -> dict[str, Any]:
+        """Parameter updates that set the factor to ``multiplier`` × nominal.
+
+        Parameters
+        ----------
+        nominal : mapping
+            Flattened nominal parameter set (:func:`damperlab.flatten`).
+        multiplier : float
+            Level of the factor [-] (1 is nominal).
+
+        Returns
+        -------
+        dict
+            Dotted path → new value (a tuple of numbers is scaled element-wise).
+        """
+        out = {}
+        for path in self.paths:
+            if path not in nominal:
+                raise InputError(f"factor {self.name!r}: {path!r} is not a parameter of the set")
+            value = nominal[path]
+            if isinstance(value, bool) or not isinstance(value, (int, float, tuple, list)):
+                raise InputError(f"factor {self.name!r}: {path} = {value!r} is not a number to scale")
+            if isinstance(value, int):
+                raise InputError(f"factor {self.name!r}: {path} is an integer setting, not a physical quantity")
+            out[path] = (tuple(float(v) * multiplier for v in value) if isinstance(value, (tuple, list))
+                         else float(value) * multiplier)
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain description (for TOML/JSON round trips)."""
+        data: dict[str, Any] = {"name": self.name, "paths": list(self.paths), "label": self.label}
+        if self.category:
+            data["category"] = self.category
+        if self.ranges is not None:
+            data["ranges"] = list(self.ranges)
+        if self.bounds is not None:
+            data["bounds"] = list(self.bounds)
+        if self.group is not None:
+            data["group"] = self.group
+        return data
+
+
+@dataclass(frozen=True)
+class Range:
+    """A one-at-a-time range: the factor at ``low`` × and at ``high`` × nominal [-]."""
+
+    name: str
+    low: float
+    high: float
+
+    def __post_init__(self) -> None:
+        low, high = float(self.low), float(self.high)
+        if not (0 < low < high and math.isfinite(high)):
+            raise InputError(f"range {self.name!r}: need 0 < low < high multipliers, got ({self.low!r}, {self.high!r})")
+        object.__setattr__(self, "low", low)
+        object.__setattr__(self, "high", high)
+
+
+@dataclass(frozen=True)
+class Band:
+    """A frequency band ``[low, high)`` [Hz] with a display name."""
+
+    name: str
+    low: float
+    high: float
+
+    def __post_init__(self) -> None:
+        low, high = float(self.low), float(self.high)
+        if not (0 <= low < high and math.isfinite(high)):
+            raise InputError(f"band {self.name!r}: need 0 <= low < high [Hz], got ({self.low!r}, {self.high!r})")
+        object.__setattr__(self, "low", low)
+        object.__setattr__(self, "high", high)
+
+
+def band(low: float, high: float) -> Band:
+    """A band named after its edges, e.g. ``"70-150 Hz"``."""
+    return Band(f"{float(low):g}-{float(high):g} Hz", low, high)
+
+
+def third_octave(f_min: float = 25.0, f_max: float = 500.0) -> tuple[Band, ...]:
+    """One-third-octave bands (IEC 61260-1) with nominal centres in [f_min, f_max] [Hz]."""
+    bands = third_octave_bands(f_min, f_max)
+    return tuple(Band(f"{nominal:g} Hz 1/3-oct", lo, hi)
+                 for nominal, lo, hi in zip(bands.nominal, bands.lower, bands.upper))
+
+
+def parse_bands(spec: Any) -> tuple[Band, ...]:
+    """Bands from ``"default"``, ``"third-octave"`` or a list of ``[low, high]`` pairs [Hz]."""
+    if isinstance(spec, str):
+        if spec == "default":
+            return DEFAULT_BANDS
+        if spec in ("third-octave", "1/3-octave"):
+            return third_octave()
+        raise InputError(f"bands = {spec!r}: expected 'default', 'third-octave' or a list of [low, high] pairs")
+    try:
+        pairs = [(float(lo), float(hi)) for lo, hi in spec]
+    except (TypeError, ValueError):
+        raise InputError(f"bands: expected a list of [low, high] pairs [Hz], got {spec!r}") from None
+    if not pairs:
+        raise InputError("bands: need at least one band")
+    return tuple(band(lo, hi) for lo, hi in pairs)
+
+
+PAPER_FACTORS = (
+    Factor("rod_diameter", ("damper.geometry.rod_diameter",), "Rod diameter", "geometry", ranges=("low",)),
+    Factor("bore_diameter", ("damper.geometry.bore_diameter",), "Pressure-tube diameter", "geometry",
+           ranges=("low",)),
+    Factor("oil_level", ("damper.geometry.oil_volume",), "Oil level", "internal"),
+    Factor("aeration", ("damper.fluid.gas_oil_mass_ratio",), "Aeration (gas/oil mass ratio)", "internal"),
+    Factor("base_compression_valve", ("damper.valves.base_compression.flow_scale",), "Compression base valve",
+           "internal"),
+    Factor("base_rebound_valve", ("damper.valves.base_intake.flow_scale",), "Rebound (intake) base valve",
+           "internal"),
+    Factor("piston_compression_valve", ("damper.valves.piston_compression.flow_scale",),
+           "Compression piston valve", "internal"),
+    Factor("piston_rebound_valve", ("damper.valves.piston_rebound.flow_scale",), "Rebound piston valve",
+           "internal"),
+    Factor("topmount_stiffness", ("damper.topmount.stiffness",), "Topmount stiffness", "external"),
+)
+"""The nine factors of the paper's Table 4; geometry takes part in the low range only."""
+
+PAPER_RANGES = (Range("low", 0.9, 1.1), Range("high", 0.7, 1.3))
+"""Table 4: narrow (low, ±10 %) and broad (high, ±30 %) ranges around the operating point."""
+
+GLOBAL_FACTORS = (
+    Factor("rod_bore_diameter", ("damper.geometry.rod_diameter", "damper.geometry.bore_diameter"),
+           "Rod + pressure-tube diameter", "geometry", bounds=(0.7, 1.3)),
+    *(Factor(f.name, f.paths, f.label, f.category, bounds=(0.7, 1.3)) for f in PAPER_FACTORS[2:]),
+)
+"""Default factors of the Morris/Sobol studies: Table 4 at ±30 %, rod and bore scaled together
+(one multiplier on both keeps a feasible damper where either alone at ±30 % does not)."""
+
+DEFAULT_BANDS = (band(0, 30), band(30, 70), band(70, 150), band(150, 300), band(300, 500), band(0, 500))
+"""Default bands over the paper's 0–500 Hz: the 0–30 Hz drive band, 30–70 Hz below the topmount
+crossover (≈70 Hz), 70–150 Hz where aeration and oil level act, 150–300 Hz, 300–500 Hz around
+the piston compression valve's 350 Hz effect, and the whole range."""

@@ -19,7 +19,7 @@ UNITS: dict[str, dict[str, float]] = {
              "l/s": 1e-3, "L/s": 1e-3, "cm^3/s": 1e-6, "cm3/s": 1e-6},
     "length": {"m": 1.0, "mm": 1e-3, "cm": 1e-2, "um": 1e-6, "in": 0.0254},
     "velocity": {"m/s": 1.0, "mm/s": 1e-3, "in/s": 0.0254},
-    "acceleration": {"m/s^2": 1.0, "m/s2": 1.0, "g": G0, "mm/s^2": 1e-3},
+    "acceleration": {"m/s^2": 1.0, "m/s2": 1.0, "m/s²": 1.0, "m/s**2": 1.0, "g": G0, "mm/s^2": 1e-3},
     "force": {"N": 1.0, "kN": 1e3, "lbf": 4.4482216152605},
     "time": {"s": 1.0, "ms": 1e-3},
 }

@@ -306,7 +306,7 @@ class _ProgressBar:
         if enabled:
             from tqdm import tqdm
 
-            self._bar = tqdm(total=total, desc=description, unit="run", file=sys.stderr, leave=False,
+            self._bar = tqdm(total=total, desc=description, unit="run", file=sys.stderr, leave=True,
                              bar_format="{desc}: {n_fmt}/{total_fmt} |{bar}| {rate_fmt} "
                                         "[{elapsed}<{remaining}]{postfix}")
             self._bar.set_postfix_str("failed 0")

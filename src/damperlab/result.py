@@ -48,6 +48,23 @@ class SimulationResult:
         """Output sample rate [Hz]."""
         return float(self.attrs.get("output_rate", 1.0 / (self.time[1] - self.time[0])))
 
+    def summary(self) -> dict:
+        """Key numbers: rms and peak acceleration [m/s^2], peak forces [N], lowest pressure [Pa],
+        run time [s], parameter set and hash."""
+        acc = self["rod_acceleration"]
+        force = self["damper_force"]
+        return {
+            "parameter_set": self.parameters.name, "parameter_hash": self.attrs.get("parameter_hash"),
+            "drive": self.attrs.get("drive"), "drive_settings": self.attrs.get("drive_settings"),
+            "duration_s": float(len(self.time) / self.sample_rate),
+            "rod_acceleration_rms_m_s2": float(np.sqrt(np.mean((acc - acc.mean()) ** 2))),
+            "rod_acceleration_peak_m_s2": float(np.max(np.abs(acc))),
+            "damper_force_max_N": float(force.max()), "damper_force_min_N": float(force.min()),
+            "peak_force_N": float(np.max(np.abs(force))),
+            "min_chamber_pressure_Pa": float(min(self["rebound_pressure"].min(), self["compression_pressure"].min())),
+            "run_time_s": self.attrs.get("run_time"), "damperlab_version": self.attrs.get("damperlab_version"),
+        }
+
     def to_xarray(self):
         """The result as an ``xarray.Dataset``: one variable per signal, units as attributes.
 

@@ -115,9 +115,9 @@ def _build(cls: type, data: Mapping[str, Any], path: str, origin: str) -> Any:
     kwargs: dict[str, Any] = {}
     for name in names:
         if name not in data:
-            if name == "kind":
+            if name in ("kind", "flow_scale"):
                 continue
-            raise ParameterError(f"{origin}: missing parameter {path}{name!r}")
+            raise ParameterError(f"{origin}: missing parameter {path}{name}")
         value, tp = data[name], types[name]
         if _is_section(tp):
             kwargs[name] = _build(tp, value, f"{path}{name}.", origin)

@@ -16,9 +16,9 @@ from ..errors import ParameterError
 
 
 def quantity(unit: str, doc: str, *, low: float | None = 0.0, high: float | None = None,
-             strict: bool = True) -> Any:
+             strict: bool = True, **default: float) -> Any:
     """A float field with unit, description and range (``low < value`` when ``strict``)."""
-    return field(metadata={"unit": unit, "doc": doc, "low": low, "high": high, "strict": strict})
+    return field(metadata={"unit": unit, "doc": doc, "low": low, "high": high, "strict": strict}, **default)
 
 
 def _check_number(path: str, value: Any, meta: Mapping[str, Any]) -> float:
@@ -60,7 +60,7 @@ class ValveTable(Section):
 
     delta_p: tuple[float, ...] = field(metadata={"unit_array": "Pa", "doc": "pressure drop across the valve"})
     flow: tuple[float, ...] = field(metadata={"unit_array": "m^3/s", "doc": "volumetric flow through the valve"})
-    flow_scale: float = quantity("-", "multiplier of the flow at a given pressure drop")
+    flow_scale: float = quantity("-", "multiplier of the flow at a given pressure drop", default=1.0)
     kind: str = "table"
 
     def __post_init__(self) -> None:
@@ -107,7 +107,7 @@ class ParametricValve(Section):
     max_disc_area: float = quantity("m^2", "fully open disc area", strict=False)
     laminar_pressure: float = quantity("Pa", "pressure drop of the laminar-turbulent transition")
     max_pressure: float = quantity("Pa", "largest pressure drop of the tabulation")
-    flow_scale: float = quantity("-", "multiplier of the flow at a given pressure drop")
+    flow_scale: float = quantity("-", "multiplier of the flow at a given pressure drop", default=1.0)
     kind: str = "parametric"
 
 

@@ -36,6 +36,11 @@ def _range_title(ds, range_name: str) -> str:
     return f"range {range_name} (×{lo:g} / ×{hi:g})"
 
 
+def _label(row: dict) -> str:
+    """Factor label, marked when a run of the factor failed (no weight)."""
+    return row["label"] + ("" if np.isfinite(row["weight"]) else " (failed)")
+
+
 def _check_range(result, range_name: str) -> None:
     if range_name not in result.ranges:
         raise InputError(f"no range {range_name!r} in the study; available: {', '.join(result.ranges)}")
@@ -67,7 +72,7 @@ def pareto_chart(result, range_name: str, bands: Sequence[str] | None = None):
         ranking = result.ranking(range_name, band)[::-1]  # largest at the top
         values = [100.0 * r["weight"] for r in ranking]
         colours = [RAISES if v > 0 else LOWERS for v in values]
-        ax.barh([r["label"] for r in ranking], values, color=colours)
+        ax.barh([_label(r) for r in ranking], np.nan_to_num(values), color=colours)
         ax.axvline(0.0, color="black", linewidth=0.8)
         ax.set_xlim(-100, 100)
         ax.set_xlabel("mean influence w [%]")
@@ -102,7 +107,9 @@ def contributor_map(result, range_name: str):
     ax = fig.subplots()
     mesh = ax.pcolormesh(edges, np.arange(ds.sizes["factor"] + 1), 100.0 * ds["weight"].values,
                          cmap="RdBu_r", vmin=-100, vmax=100)
-    ax.set_yticks(np.arange(ds.sizes["factor"]) + 0.5, [str(v) for v in ds["factor_label"].values])
+    failed = np.all(np.isnan(ds["weight"].values), axis=1)
+    ax.set_yticks(np.arange(ds.sizes["factor"]) + 0.5,
+                  [str(v) + (" (failed)" if bad else "") for v, bad in zip(ds["factor_label"].values, failed)])
     ax.set_xlabel("frequency [Hz]")
     ax.set_xlim(max(edges[0], 0.0), edges[-1])
     ax.invert_yaxis()  # first factor at the top
@@ -184,13 +191,13 @@ def tornado(result, range_name: str, bands: Sequence[str] | None = None):
     for ax, band in zip(axes, bands):
         ranking = result.ranking(range_name, band)
         ranking.sort(key=lambda r: np.nan_to_num(abs(r["rms_max"] - r["rms_min"]), nan=-1.0))
-        labels = [r["label"] for r in ranking]
+        labels = [_label(r) for r in ranking]
         nominal = ranking[0]["rms_nominal"] if ranking else float("nan")
         ax.barh(labels, [r["rms_min"] - r["rms_nominal"] for r in ranking], color=LOWERS, label="at min")
         ax.barh(labels, [r["rms_max"] - r["rms_nominal"] for r in ranking], color=RAISES, label="at max")
         ax.axvline(0.0, color="black", linewidth=0.8)
         ax.set_xlabel(f"change of band rms [{unit}]")
-        ax.set_title(f"{band}, nominal {nominal:.3g} {unit}")
+        ax.set_title(f"{band} (nominal {nominal:.3g})")
         ax.grid(axis="x", alpha=0.3)
     axes[0].legend(fontsize="small")
     for ax in axes[len(bands):]:

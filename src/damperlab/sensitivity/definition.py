@@ -109,7 +109,7 @@ class StudyDefinition:
         for factor in self.factors:
             for r in factor.ranges or ():
                 if r not in known:
-                    raise InputError(_unknown(f"factor {factor.name!r}: range", r, known))
+                    raise InputError(f"factor {factor.name!r}: " + _unknown("range", r, known))
         unbounded = [f.name for f in self.global_factors if f.bounds is None]
         if unbounded:
             raise InputError(f"global factors need bounds: {', '.join(unbounded)}")

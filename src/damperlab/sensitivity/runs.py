@@ -10,7 +10,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from ..errors import InputError, ParameterError
+from ..errors import InputError, ParameterError, SimulationError
 from ..executor import Executor, TaskOutcome
 from ..parameters import Parameters, parameter_hash, replace
 from .store import StudyStore, run_key
@@ -183,8 +183,10 @@ def load_spectra(runs: Sequence[Run], store: StudyStore) -> tuple[np.ndarray, np
 
     Raises
     ------
+    SimulationError
+        If no run has a result.
     InputError
-        If no run has a result, or two runs disagree on the frequency grid.
+        If two runs disagree on the frequency grid.
     """
     frequency = None
     rows: list[np.ndarray | None] = []
@@ -199,7 +201,7 @@ def load_spectra(runs: Sequence[Run], store: StudyStore) -> tuple[np.ndarray, np
             raise InputError(f"run {run.label!r} has a different frequency grid from the others")
         rows.append(arrays["psd"])
     if frequency is None:
-        raise InputError("no run of the study has a result (every run failed)")
+        raise SimulationError(f"no run of the study has a result: all {len(runs)} failed (see {store.root / 'failures'})")
     psd = np.full((len(runs), len(frequency)), np.nan)
     for i, row in enumerate(rows):
         if row is not None:

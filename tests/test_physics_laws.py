@@ -1,0 +1,134 @@
+"""Each physical law against a hand-computed value."""
+
+import math
+
+import numpy as np
+import pytest
+
+from damperlab import damper, rig
+from damperlab.physics.fluid import (effective_bulk_modulus, emulsion_specific_volume, oil_density,
+                                     solve_volume_pressure)
+from damperlab.physics.friction import tanh_friction
+from damperlab.physics.valves import odd_table_flow, orifice_flow, pair_net_flow, table_arrays, table_flow
+
+RHO0, K, P0, RT_M = 850.0, 1.6e9, 1e5, 8.31 * 309.0 / 0.028
+
+
+def test_oil_density_exponential_law():
+    assert oil_density(P0, RHO0, K, P0) == pytest.approx(RHO0, rel=1e-15)
+    assert oil_density(P0 + K * math.log(2.0), RHO0, K, P0) == pytest.approx(2 * RHO0, rel=1e-12)
+
+
+def test_emulsion_specific_volume_by_hand():
+    x_g, p = 1e-3, 2e5
+    expected = (1 - x_g) / (RHO0 * math.exp((p - P0) / K)) + x_g * RT_M / p
+    assert emulsion_specific_volume(p, RHO0, K, P0, x_g, RT_M) == pytest.approx(expected, rel=1e-14)
+
+
+@pytest.mark.parametrize("x_g,p", [(1e-8, 5e5), (1e-8, 1e7), (1e-8, 2e3), (1e-4, 5e5), (1e-4, 500.0), (0.0, 3e5)])
+def test_pressure_inversion_is_exact(x_g, p):
+    v = emulsion_specific_volume(p, RHO0, K, P0, x_g, RT_M)
+    p_back = solve_volume_pressure(v, (1 - x_g) / RHO0, x_g * RT_M, P0, K)
+    assert p_back == pytest.approx(p, rel=1e-11)
+
+
+def test_effective_bulk_modulus_falls_with_pressure():
+    # physics notes §4: ~1.6e9 Pa at 5 bar, ~4e8 Pa at 0.2 bar for zeta = 1e-8
+    assert effective_bulk_modulus(5e5, RHO0, K, P0, 1e-8, RT_M) == pytest.approx(1.59e9, rel=0.01)
+    assert effective_bulk_modulus(2e4, RHO0, K, P0, 1e-8, RT_M) == pytest.approx(3.9e8, rel=0.1)
+
+
+def test_tanh_friction():
+    assert tanh_friction(0.01, 30.0, 0.01) == pytest.approx(30.0 * math.tanh(1.0), rel=1e-15)
+    assert tanh_friction(-1.0, 30.0, 0.01) == pytest.approx(-30.0, rel=1e-12)
+
+
+def test_orifice_law_limits():
+    cd, area, rho, pcr = 0.6, 1e-6, 870.0, 5e4
+    dp = 1e7
+    assert orifice_flow(dp, cd, area, rho, pcr) == pytest.approx(cd * area * math.sqrt(2 * dp / rho), rel=1e-4)
+    assert orifice_flow(-dp, cd, area, rho, pcr) == -orifice_flow(dp, cd, area, rho, pcr)
+    small = 1.0  # laminar core: linear through zero with slope Cd A sqrt(2/rho)/sqrt(p_cr)
+    assert orifice_flow(small, cd, area, rho, pcr) == pytest.approx(cd * area * math.sqrt(2 / rho) / math.sqrt(pcr), rel=1e-6)
+
+
+def _tables():
+    x1, y1, d1 = table_arrays([0.0, 5e5, 2.1e6, 3.7e6], [0.0, 2e-5, 5e-5, 1e-4])
+    x2, y2, d2 = table_arrays([0.0, 2e5, 4e5], [0.0, 2e-5, 6e-5])
+    tx, ty, td = (np.zeros((2, 4)) for _ in range(3))
+    tx[0], ty[0], td[0] = x1, y1, d1
+    tx[1, :3], ty[1, :3], td[1, :3] = x2, y2, d2
+    return tx, ty, td
+
+
+def test_table_passes_through_points_and_extrapolates_linearly():
+    tx, ty, td = _tables()
+    for x, y in zip(tx[0], ty[0]):
+        assert table_flow(x, tx, ty, td, 0, 4) == pytest.approx(y, rel=1e-14, abs=1e-20)
+    beyond = table_flow(5e6, tx, ty, td, 0, 4)
+    assert beyond == pytest.approx(ty[0, 3] + td[0, 3] * (5e6 - tx[0, 3]), rel=1e-14)
+    q = [table_flow(v, tx, ty, td, 0, 4) for v in np.linspace(0, 5e6, 400)]
+    assert np.all(np.diff(q) > 0)
+
+
+def test_valve_pair_zero_at_zero_smooth_and_monotone():
+    tx, ty, td = _tables()
+    delta = 1500.0
+
+    def q(dp):
+        return pair_net_flow(dp, tx, ty, td, 0, 4, 1.0, 1, 3, 1.0, delta)
+    assert q(0.0) == 0.0
+    h = 1e-3
+    slope_left = (q(0.0) - q(-h)) / h
+    slope_right = (q(h) - q(0.0)) / h
+    assert slope_left == pytest.approx(slope_right, rel=1e-4)  # C1 at zero although the tables' slopes differ
+    grid = np.linspace(-4e5, 3.7e6, 5000)
+    assert np.all(np.diff([q(v) for v in grid]) > 0)
+    jump = abs(td[0, 0] - td[1, 0])
+    assert abs(q(3e6) - table_flow(3e6, tx, ty, td, 0, 4)) <= 0.5 * jump * delta * 1.0001
+    assert abs(q(-3e5) + table_flow(3e5, tx, ty, td, 1, 3)) <= 0.5 * jump * delta * 1.0001
+
+
+def test_odd_table_is_symmetric():
+    tx, ty, td = _tables()
+    assert odd_table_flow(-1e6, tx, ty, td, 0, 4, 2.0) == -2.0 * table_flow(1e6, tx, ty, td, 0, 4)
+
+
+def test_chamber_volumes_and_force_at_rest():
+    a_rod, a_com = 380e-6, 805e-6
+    a_reb = a_com - a_rod
+    v_reb, v_com = damper.chamber_volumes(0.01, 81e-6, 130e-6, a_reb, a_com)
+    assert v_reb == pytest.approx(81e-6 + a_reb * 0.01)  # compression stroke grows the rebound chamber
+    assert v_com == pytest.approx(130e-6 - a_com * 0.01)
+    p = 5e5
+    assert damper.damper_force(p, p, P0, a_reb, a_rod, a_com, 0.0) == pytest.approx(-(p - P0) * a_rod, rel=1e-12)
+
+
+def test_mass_rates_conserve_mass():
+    rates = damper.mass_rates(1e-5, -3e-6, 2e-9, 851.0, 852.0, 850.5)
+    assert abs(sum(rates)) <= 1e-18
+    assert rates[0] == pytest.approx(-0.5 * (851 + 852) * 1e-5 - 0.5 * (851 + 850.5) * 2e-9)
+
+
+def test_servo_valve_flows():
+    ps, pr, cd, area, rho = 2.1e7, 3e5, 0.6, 1.7e-5, 870.0
+    pa = pb = 0.5 * (ps + pr)
+    qa, qb = rig.servo_valve_flows(1.0, pa, pb, ps, pr, cd, area, rho, 5e4, 1e-3)
+    assert qa == pytest.approx(cd * area * math.sqrt(2 * (ps - pa) / rho), rel=1e-3)
+    assert qb == pytest.approx(-qa, rel=1e-3)
+    qa_n, qb_n = rig.servo_valve_flows(-1.0, pa, pb, ps, pr, cd, area, rho, 5e4, 1e-3)
+    assert qa_n == pytest.approx(-qa, rel=1e-3)
+    assert rig.servo_valve_flows(5.0, pa, pb, ps, pr, cd, area, rho, 5e4, 1e-3)[0] == qa  # spool clipped at 1
+
+
+def test_pid_and_spool():
+    assert rig.pid_command(1e-3, 2e-4, 0.0, 0.0, 52.0, 100.0, 0.0, 0.0, 1.0) == pytest.approx(0.052 + 0.02)
+    assert rig.pid_command(1.0, 0.0, 0.0, 0.0, 52.0, 100.0, 0.0, 0.0, 1.0) == 1.0
+    w = 2 * math.pi * 150.0
+    assert rig.spool_acceleration(0.0, 0.0, 0.5, 150.0, 0.7) == pytest.approx(w * w * 0.5)
+
+
+def test_actuator_pressure_rates():
+    dpa, dpb = rig.actuator_pressure_rates(1e-4, -1e-4, 0.0, 0.0, 0.1, 373e-6, 93.2e-6, 1.5e9)
+    assert dpa == pytest.approx(1.5e9 / 93.2e-6 * (1e-4 - 373e-6 * 0.1))
+    assert dpb == pytest.approx(1.5e9 / 93.2e-6 * (-1e-4 + 373e-6 * 0.1))

@@ -1,0 +1,50 @@
+"""The default solver settings against tight references of the same model."""
+
+import numpy as np
+import pytest
+
+import damperlab as dl
+from damperlab.model import compile_parameters, equilibrium_state, SIGNAL_NAMES
+from damperlab.solver import integrate, integrate_reference
+from damperlab.spectra import welch_psd
+
+P = dl.default_parameters()
+ACC = SIGNAL_NAMES.index("rod_acceleration")
+
+
+def _log_psd_error_db(a, b, fs=2000.0, f_max=500.0):
+    f, pa = welch_psd(a, fs)
+    _, pb = welch_psd(b, fs)
+    keep = f <= f_max
+    return np.max(np.abs(10 * np.log10(pa[keep] / pb[keep])))
+
+
+def test_default_settings_within_0p05_db_of_a_tight_reference():
+    drive = dl.RandomDrive(duration=3.0, seed=2)
+    default = dl.simulate(P, drive)
+    tight = dl.simulate(P, drive, substeps=32, newton_tol=1e-9)
+    err = _log_psd_error_db(default["rod_acceleration"], tight["rod_acceleration"])
+    assert err < 0.05
+    assert err > 0.0  # the two really are different integrations
+
+
+def test_tight_sdirk_agrees_with_scipy_radau():
+    """Independent integrator: SciPy's adaptive Radau at rtol 1e-9 over a short window."""
+    m = compile_parameters(P)
+    drive = dl.RandomDrive(duration=0.5, seed=4)
+    grid = drive.samples(2000.0, 0.05)
+    y0 = equilibrium_state(P, m)
+    ref = integrate_reference(m, y0.copy(), grid, -0.05, 600, 2000.0, rtol=1e-9)
+    status, _, ours = integrate(m, y0.copy(), grid, -0.05, 600, 2000.0, substeps=32, newton_tol=1e-9)
+    assert status == 0
+    a_ref, a = ref[:, ACC], ours[:, ACC]
+    assert np.sqrt(np.mean((a - a_ref) ** 2)) < 1e-4 * np.sqrt(np.mean(a_ref ** 2)) + 1e-6
+
+
+def test_error_shrinks_with_step():
+    drive = dl.RandomDrive(duration=1.0, seed=5)
+    ref = dl.simulate(P, drive, substeps=32, newton_tol=1e-10)["rod_acceleration"]
+    errs = [np.sqrt(np.mean((dl.simulate(P, drive, substeps=s, newton_tol=1e-9)["rod_acceleration"] - ref) ** 2))
+            for s in (2, 4, 8)]
+    assert errs[0] > errs[1] > errs[2]
+    assert errs[0] / errs[2] > 8.0  # third order: 64x in theory; kinks of the valve tables lower it

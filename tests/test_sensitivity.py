@@ -144,10 +144,12 @@ def test_paper_study_plan():
     assert rod.changes == {"damper.geometry.rod_diameter": pytest.approx(0.022 * 1.1)}
     assert dl.derive(rod.parameters).rod_area == pytest.approx(1.21 * dl.derive(p).rod_area)
     assert runs[index[("base_rebound_valve", 0.7)]].changes == {"damper.valves.base_intake.flow_scale": 0.7}
-    # the grouped global factor scales rod and bore together
-    rod_bore = definition.global_factors[0]
-    assert rod_bore.changes(dl.flatten(p), 1.3) == {"damper.geometry.rod_diameter": pytest.approx(0.0286),
-                                                    "damper.geometry.bore_diameter": pytest.approx(0.0416)}
+    # the global cross-section factor scales rod and bore by s, the volumes by s^2
+    size = definition.global_factors[0]
+    assert size.changes(dl.flatten(p), 1.3) == {"damper.geometry.rod_diameter": pytest.approx(0.0286),
+                                                "damper.geometry.bore_diameter": pytest.approx(0.0416),
+                                                "damper.geometry.oil_volume": pytest.approx(390e-6 * 1.69),
+                                                "damper.geometry.reserve_volume": pytest.approx(311e-6 * 1.69)}
     # one drive for every run; the study seed overrides the parameter set's
     assert definition.drive(p) == dl.RandomDrive.from_test(p.test)
     assert StudyDefinition(seed=7).drive(p).seed == 7

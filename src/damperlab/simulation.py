@@ -25,7 +25,7 @@ def _package_version() -> str:
 
 
 def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *, output_rate: float | None = None,
-             settle_time: float | None = None, substeps: int = 4, newton_tol: float = 1e-4,
+             settle_time: float | None = None, substeps: int = 5, newton_tol: float = 1e-4,
              progress=None) -> SimulationResult:
     """Simulate the damper on the servo-hydraulic tester.
 
@@ -41,7 +41,7 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
         Time simulated from the static equilibrium and discarded before the window [s];
         default ``parameters.test.settle_time``.
     substeps : int
-        Implicit solver steps per output sample (4 at 2 kHz: an 8 kHz step; see
+        Implicit solver steps per output sample (5 at 2 kHz: a 10 kHz step; see
         ``benchmarks/simulate.py`` for the accuracy this gives).
     newton_tol : float
         Newton tolerance of the implicit stages, in units of each state's scale.

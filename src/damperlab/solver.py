@@ -5,8 +5,9 @@ Runge–Kutta scheme of order 3 (Alexander 1977), compiled by numba. Its steps a
 to the output grid (``substeps`` per output sample), so it never steps across a kink of
 the sampled drive, and a parameter perturbation does not change the step sequence — what
 finite-difference Jacobians in calibration need. Each stage is solved by a simplified
-Newton iteration with one LU factorisation of I − hγJ reused across stages and steps; the
-Jacobian J (finite differences) is refreshed when Newton converges slowly. A step whose
+Newton iteration with one LU factorisation of I − hγJ (in scaled states) reused across stages
+and steps; each stage starts from the previous step's stage derivatives extrapolated to its
+time, and the Jacobian J (finite differences) is refreshed when Newton converges slowly. A step whose
 Newton iteration fails with a fresh Jacobian is retried as two half steps (recursively).
 
 :func:`integrate_reference` solves the same right-hand side with SciPy's adaptive Radau at
@@ -28,6 +29,25 @@ B1 = -(6 * GAMMA ** 2 - 16 * GAMMA + 1) / 4
 B2 = (6 * GAMMA ** 2 - 20 * GAMMA + 5) / 4
 A21 = (1 - GAMMA) / 2
 C2 = (1 + GAMMA) / 2
+
+
+def _extrapolation_weights():
+    """Lagrange weights taking the last step's three stage derivatives to this step's stage times."""
+    nodes = (GAMMA - 1.0, C2 - 1.0, 0.0)  # previous stages, in units of h from the step start
+    out = []
+    for s in (GAMMA, C2, 1.0):
+        row = []
+        for i, xi in enumerate(nodes):
+            w = 1.0
+            for j, xj in enumerate(nodes):
+                if j != i:
+                    w *= (s - xj) / (xi - xj)
+            row.append(w)
+        out.append(tuple(row))
+    return tuple(out)
+
+
+(W10, W11, W12), (W20, W21, W22), (W30, W31, W32) = _extrapolation_weights()
 
 OK, NEWTON_FAILED, NOT_FINITE, STROKE_LIMIT, ACTUATOR_LIMIT = 0, 1, 2, 3, 4
 STATUS_MESSAGES = {
@@ -161,6 +181,10 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
     base = np.empty(n)
     guess = np.empty(n)
     res = np.empty(n)
+    kp1 = np.empty(n)
+    kp2 = np.empty(n)
+    kp3 = np.empty(n)
+    h_prev = -1.0  # length of the last accepted step; its stage derivatives kp1..kp3 predict the next
     # pending sub-step lengths of the retry by halving (top of the stack = depth)
     h_stack = np.empty(64)
     t = t_start
@@ -184,10 +208,15 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                     h_mat = h
                     _newton_matrix(jac, h_mat, scale, lu, piv)
                 ok = True
-                # stage 1
+                extrapolate = h == h_prev
+                # stage 1 (predictor: the last step's stage derivatives extrapolated, else Euler)
                 for i in range(n):
                     base[i] = y[i]
-                    guess[i] = y[i] + h * GAMMA * f[i]
+                    if extrapolate:
+                        guess[i] = y[i] + h * GAMMA * (W10 * kp1[i] + W11 * kp2[i] + W12 * kp3[i])
+                    else:
+                        guess[i] = y[i] + h * GAMMA * f[i]
+
                 it = _stage(t + GAMMA * h, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale,
                             lu, piv, tol, 8, y1, k1, res, sig, stats)
                 if it < 0:
@@ -195,7 +224,10 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                 if ok:
                     for i in range(n):
                         base[i] = y[i] + h * A21 * k1[i]
-                        guess[i] = base[i] + h * GAMMA * k1[i]
+                        if extrapolate:
+                            guess[i] = base[i] + h * GAMMA * (W20 * kp1[i] + W21 * kp2[i] + W22 * kp3[i])
+                        else:
+                            guess[i] = base[i] + h * GAMMA * k1[i]
                     it2 = _stage(t + C2 * h, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale,
                                  lu, piv, tol, 8, y2, k2, res, sig, stats)
                     if it2 < 0:
@@ -205,7 +237,10 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                 if ok:
                     for i in range(n):
                         base[i] = y[i] + h * (B1 * k1[i] + B2 * k2[i])
-                        guess[i] = base[i] + h * GAMMA * k2[i]
+                        if extrapolate:
+                            guess[i] = base[i] + h * GAMMA * (W30 * kp1[i] + W31 * kp2[i] + W32 * kp3[i])
+                        else:
+                            guess[i] = base[i] + h * GAMMA * k2[i]
                     it3 = _stage(t + h, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale,
                                  lu, piv, tol, 8, y3, k3, res, sig, stats)
                     if it3 < 0:
@@ -216,6 +251,10 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                     t = t + h
                     y[:] = y3
                     f[:] = k3
+                    kp1[:] = k1
+                    kp2[:] = k2
+                    kp3[:] = k3
+                    h_prev = h
                     jac_fresh = False
                     if it > 3:  # slow convergence: refresh J (about an exact f) for the next step
                         evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, f, sig)
@@ -250,7 +289,7 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
 
 
 def integrate(model: CompiledModel, y0: np.ndarray, drive_grid: tuple, t_start: float, n_out: int,
-              out_rate: float, *, substeps: int = 4, newton_tol: float = 1e-4, out_start: int = 0,
+              out_rate: float, *, substeps: int = 5, newton_tol: float = 1e-4, out_start: int = 0,
               stats: np.ndarray | None = None):
     """Integrate from ``t_start`` and sample every signal on the output grid.
 
@@ -269,7 +308,7 @@ def integrate(model: CompiledModel, y0: np.ndarray, drive_grid: tuple, t_start: 
     out_rate : float
         Output rate [Hz].
     substeps : int
-        Solver steps per output interval (default 4: 8 kHz at 2 kHz output).
+        Solver steps per output interval (default 5: 10 kHz at 2 kHz output).
     newton_tol : float
         Newton tolerance in units of each state's scale (``CompiledModel.state_scale``: for
         the masses the mass change that moves the pressure by 1 bar).

@@ -199,7 +199,7 @@ def tornado(result, range_name: str, bands: Sequence[str] | None = None):
         ax.set_xlabel(f"change of band rms [{unit}]")
         ax.set_title(f"{band} (nominal {nominal:.3g})")
         ax.grid(axis="x", alpha=0.3)
-    axes[0].legend(fontsize="small")
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncols=2, fontsize="small")
     for ax in axes[len(bands):]:
         ax.set_visible(False)
     fig.suptitle(f"Band rms of {ds.attrs['signal']}, {_range_title(ds, range_name)} (linear PSD integrated)")
@@ -222,8 +222,8 @@ def global_indices(result):
     bands = [str(b) for b in ds["band"].values]
     rows, cols = _grid(len(bands))
     n = ds.sizes["factor"]
-    fig = _figure(4.2 * cols, (0.4 * n + 1.6) * rows)
-    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    fig = _figure(3.0 * cols + 2.5, (0.4 * n + 1.6) * rows)
+    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False, sharey=True)).ravel()
     y = np.arange(n)
     labels = [str(v) for v in ds["factor_label"].values]
     for ax, band in zip(axes, bands):
@@ -231,18 +231,20 @@ def global_indices(result):
         if result.method == "morris":
             ax.barh(y, sub["mu_star"].values, xerr=sub["mu_star_conf"].values, color=RAISES, alpha=0.8, label="μ*")
             ax.plot(sub["sigma"].values, y, "k|", markersize=12, label="σ")
-            ax.set_xlabel(f"elementary effect [{ds.attrs['unit']} per unit multiplier]")
+            ax.set_xlabel(f"μ*, σ [{ds.attrs['unit']}]")
         else:
             ax.barh(y - 0.2, sub["S1"].values, height=0.4, xerr=sub["S1_conf"].values, color=LOWERS, label="S1")
             ax.barh(y + 0.2, sub["ST"].values, height=0.4, xerr=sub["ST_conf"].values, color=RAISES, label="ST")
             ax.set_xlabel("Sobol index [-]")
-        ax.set_yticks(y, labels)
         ax.set_title(band)
         ax.grid(axis="x", alpha=0.3)
-    axes[0].legend(fontsize="small")
+    axes[0].set_yticks(y, labels)
+    axes[0].invert_yaxis()  # first factor at the top (the axes share y)
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncols=2, fontsize="small")
     for ax in axes[len(bands):]:
         ax.set_visible(False)
-    name = "Morris screening" if result.method == "morris" else "Sobol indices"
+    name = ("Morris screening (elementary effects per unit change of the multiplier)" if result.method == "morris"
+            else "Sobol indices")
     fig.suptitle(f"{name} of band rms {ds.attrs['signal']} ({int(ds.attrs['n_runs'])} runs, "
                  f"{int(ds.attrs['n_failed'])} failed)")
     return fig

@@ -17,9 +17,11 @@ The default is the paper's study (Table 4, section 4). A TOML file changes any p
     label = "Rebound piston valve"
 
     [[global.factors]]           # Morris/Sobol factors; default: the factors above with
-    name = "rod_bore"            # the bounds of their widest range
-    paths = ["damper.geometry.rod_diameter", "damper.geometry.bore_diameter"]
+    name = "cross_section"       # the bounds of their widest range
+    paths = ["damper.geometry.rod_diameter", "damper.geometry.bore_diameter", "damper.geometry.oil_volume"]
+    exponents = [1, 1, 2]        # value = nominal * s^exponent (default 1)
     bounds = [0.7, 1.3]
+    group = "geometry"           # optional SALib group
 
     [morris]                     # see MorrisMethod
     trajectories = 10
@@ -168,7 +170,7 @@ def _check_keys(data: Mapping[str, Any], allowed: tuple[str, ...], where: str) -
 
 
 def _factor(data: Mapping[str, Any], where: str) -> Factor:
-    _check_keys(data, ("name", "path", "paths", "label", "category", "ranges", "bounds", "group"), where)
+    _check_keys(data, ("name", "path", "paths", "label", "category", "ranges", "bounds", "group", "exponents"), where)
     if "name" not in data or ("path" in data) == ("paths" in data):
         raise InputError(f"{where}: a factor needs a name and either path or paths")
     paths = [data["path"]] if "path" in data else data["paths"]
@@ -177,7 +179,8 @@ def _factor(data: Mapping[str, Any], where: str) -> Factor:
         raise InputError(f"{where}: bounds must be [low, high] multipliers, got {bounds!r}")
     return Factor(data["name"], tuple(paths), data.get("label", ""), data.get("category", ""),
                   tuple(data["ranges"]) if "ranges" in data else None,
-                  tuple(bounds) if bounds is not None else None, data.get("group"))
+                  tuple(bounds) if bounds is not None else None, data.get("group"),
+                  tuple(data["exponents"]) if "exponents" in data else None)
 
 
 def _bands(spec: Any) -> tuple[Band, ...]:

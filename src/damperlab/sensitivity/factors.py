@@ -1,9 +1,10 @@
 """Factors, level ranges and frequency bands of a sensitivity study, with the paper's defaults.
 
 A factor scales one or more parameters (dotted paths of a :class:`damperlab.Parameters`) by
-the same multiplier of their nominal values; several paths in one factor vary together
-(e.g. rod and bore diameter, keeping the rod/bore ratio). Geometry factors change every
-derived area and volume, since those are computed from the primary dimensions.
+a multiplier s of their nominal values; several paths in one factor vary together (e.g. rod
+and bore diameter, keeping the rod/bore ratio), each as nominal·s^exponent (so volumes can
+follow diameters as s²). Geometry factors change every derived area and volume, since those
+are computed from the primary dimensions.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ class Factor:
     name : str
         Short identifier, e.g. ``"topmount_stiffness"`` (used in files and tables).
     paths : tuple of str
-        Dotted parameter paths scaled together by the factor's multiplier.
+        Dotted parameter paths scaled together by the factor's multiplier s.
     label : str
         Name for figures; default ``name``.
     category : str
@@ -38,6 +39,8 @@ class Factor:
     group : str, optional
         SALib group: factors sharing a group are moved together by the sampler and get
         one index.
+    exponents : tuple of float, optional
+        Per path, the power of s applied (value = nominal·s^exponent); None: all 1.
     """
 
     name: str
@@ -47,6 +50,7 @@ class Factor:
     ranges: tuple[str, ...] | None = None
     bounds: tuple[float, float] | None = None
     group: str | None = None
+    exponents: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.strip() or any(c in self.name for c in " ,/\\"):
@@ -55,6 +59,11 @@ class Factor:
         if not paths or not all(isinstance(p, str) and p for p in paths):
             raise InputError(f"factor {self.name!r}: paths must be one or more dotted parameter paths, got {self.paths!r}")
         object.__setattr__(self, "paths", paths)
+        if self.exponents is not None:
+            exponents = tuple(float(e) for e in self.exponents)
+            if len(exponents) != len(paths) or not all(math.isfinite(e) for e in exponents):
+                raise InputError(f"factor {self.name!r}: need one finite exponent per path, got {self.exponents!r}")
+            object.__setattr__(self, "exponents", exponents)
         object.__setattr__(self, "label", self.label or self.name)
         if self.ranges is not None:
             object.__setattr__(self, "ranges", tuple(self.ranges))
@@ -65,32 +74,22 @@ class Factor:
             object.__setattr__(self, "bounds", (low, high))
 
     def changes(self, nominal: Mapping[str, Any], multiplier: float) -> dict[str, Any]:
-        """Parameter updates that set the factor to ``multiplier`` × nominal.
+        """Parameter updates that set the factor to s = ``multiplier``: nominal·s^exponent per path.
 
         Parameters
         ----------
         nominal : mapping
-            Flattened nominal parameter set (:func:`damperlab.flatten`).
+            Flattened parameter values the factor scales (:func:`damperlab.flatten`).
         multiplier : float
-            Level of the factor [-] (1 is nominal).
+            Level s of the factor [-] (1 is nominal).
 
         Returns
         -------
         dict
             Dotted path → new value (a tuple of numbers is scaled element-wise).
         """
-        out = {}
-        for path in self.paths:
-            if path not in nominal:
-                raise InputError(f"factor {self.name!r}: {path!r} is not a parameter of the set")
-            value = nominal[path]
-            if isinstance(value, bool) or not isinstance(value, (int, float, tuple, list)):
-                raise InputError(f"factor {self.name!r}: {path} = {value!r} is not a number to scale")
-            if isinstance(value, int):
-                raise InputError(f"factor {self.name!r}: {path} is an integer setting, not a physical quantity")
-            out[path] = (tuple(float(v) * multiplier for v in value) if isinstance(value, (tuple, list))
-                         else float(value) * multiplier)
-        return out
+        return {path: _scaled(self.name, path, nominal, multiplier ** exponent)
+                for path, exponent in zip(self.paths, self.exponents or (1.0,) * len(self.paths))}
 
     def to_dict(self) -> dict[str, Any]:
         """Plain description (for TOML/JSON round trips)."""
@@ -103,7 +102,21 @@ class Factor:
             data["bounds"] = list(self.bounds)
         if self.group is not None:
             data["group"] = self.group
+        if self.exponents is not None:
+            data["exponents"] = list(self.exponents)
         return data
+
+
+def _scaled(factor: str, path: str, nominal: Mapping[str, Any], scale: float) -> Any:
+    """``nominal[path]`` × ``scale`` (element-wise for a tuple), refusing non-numbers."""
+    if path not in nominal:
+        raise InputError(f"factor {factor!r}: {path!r} is not a parameter of the set")
+    value = nominal[path]
+    if isinstance(value, bool) or not isinstance(value, (int, float, tuple, list)):
+        raise InputError(f"factor {factor!r}: {path} = {value!r} is not a number to scale")
+    if isinstance(value, int):
+        raise InputError(f"factor {factor!r}: {path} is an integer setting, not a physical quantity")
+    return tuple(float(v) * scale for v in value) if isinstance(value, (tuple, list)) else float(value) * scale
 
 
 @dataclass(frozen=True)
@@ -189,12 +202,17 @@ PAPER_RANGES = (Range("low", 0.9, 1.1), Range("high", 0.7, 1.3))
 """Table 4: narrow (low, ±10 %) and broad (high, ±30 %) ranges around the operating point."""
 
 GLOBAL_FACTORS = (
-    Factor("rod_bore_diameter", ("damper.geometry.rod_diameter", "damper.geometry.bore_diameter"),
-           "Rod + pressure-tube diameter", "geometry", bounds=(0.7, 1.3)),
-    *(Factor(f.name, f.paths, f.label, f.category, bounds=(0.7, 1.3)) for f in PAPER_FACTORS[2:]),
+    Factor("cross_section", ("damper.geometry.rod_diameter", "damper.geometry.bore_diameter",
+                             "damper.geometry.oil_volume", "damper.geometry.reserve_volume"),
+           "Rod + pressure-tube diameter (volumes follow)", "geometry", bounds=(0.7, 1.3), exponents=(1, 1, 2, 2)),
+    Factor("oil_level", ("damper.geometry.oil_volume",), "Oil level", "internal", bounds=(0.9, 1.1)),
+    *(Factor(f.name, f.paths, f.label, f.category, bounds=(0.7, 1.3)) for f in PAPER_FACTORS[3:]),
 )
-"""Default factors of the Morris/Sobol studies: Table 4 at ±30 %, rod and bore scaled together
-(one multiplier on both keeps a feasible damper where either alone at ±30 % does not)."""
+"""Default factors of the Morris/Sobol studies, Table 4 at ±30 % where the damper stays
+feasible: rod and bore diameter scaled together by s with the oil and reserve volumes as s²
+(a geometrically similar cross-section; rod or bore alone at ±30 % leaves no gas volume or
+unfilled chambers), and the oil level at ±10 % (at ×1.25 the nominal damper has too little
+gas left for a static equilibrium)."""
 
 DEFAULT_BANDS = (band(0, 30), band(30, 70), band(70, 150), band(150, 300), band(300, 500), band(0, 500))
 """Default bands over the paper's 0–500 Hz: the 0–30 Hz drive band, 30–70 Hz below the topmount

@@ -6,8 +6,8 @@ two cannot disagree (SALib's Sobol analyser silently returns wrong indices when 
 to the factors; :func:`run_global_study` samples, runs every sample through an executor and
 the study store, integrates each PSD over the bands and analyses each band.
 
-Factors are multipliers of nominal parameter values, uniform between their ``bounds``;
-factors with the same ``group`` are moved together by the sampler and get one index
+Factors are multipliers of nominal parameter values, uniform between their ``bounds``
+(two factors on one path multiply); factors with the same ``group`` are moved together by the sampler and get one index
 (SALib groups), and one factor with several paths scales all of them by one multiplier.
 SALib is an optional dependency (``damperlab[sensitivity]``), imported when sampling.
 """
@@ -375,10 +375,12 @@ def run_global_study(definition: "StudyDefinition", parameters: Parameters | Non
     computation = response.describe()
     runs = []
     for i, row in enumerate(x):
-        changes: dict[str, Any] = {}
+        current = dict(nominal)  # factors sharing a path compose: nominal·s1·s2
+        touched: set[str] = set()
         for factor, value in zip(design.factors, row):
-            changes.update(factor.changes(nominal, float(value)))
-        runs.append(plan_run(params, changes, f"{method} sample {i}", computation))
+            current.update(factor.changes(current, float(value)))
+            touched.update(factor.paths)
+        runs.append(plan_run(params, {path: current[path] for path in touched}, f"{method} sample {i}", computation))
     with tempfile.TemporaryDirectory(prefix="damperlab-study-") as scratch:
         store = StudyStore(store_dir if store_dir is not None else scratch)
         own = executor is None

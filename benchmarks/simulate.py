@@ -1,0 +1,123 @@
+"""Speed and accuracy of ``damperlab.simulate`` on the paper's 10 s random test.
+
+Prints: JIT compile time (cold cache) and load time (warm cache) in fresh processes; wall time
+per run (median of N) and real-time factor; the rod-acceleration log-PSD error against a
+tight-tolerance reference of the same model (max over the 0–500 Hz bins, dB); and the same
+model through ``scipy.integrate.solve_ivp`` (LSODA) with a pure-Python right-hand side — the
+model code run with numba disabled — timed in this run, with the speed ratio.
+
+Usage: python benchmarks/simulate.py [--runs 5] [--skip-baseline]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+CHILD_COMPILE = """
+import time, numpy as np
+t = time.perf_counter()
+import damperlab as dl
+t_import = time.perf_counter() - t
+t = time.perf_counter()
+dl.simulate(dl.default_parameters(), dl.RandomDrive(duration=0.05, seed=0), settle_time=0.0)
+print(t_import, time.perf_counter() - t)
+"""
+
+CHILD_BASELINE = """
+import json, time, numpy as np
+from scipy.integrate import solve_ivp
+import damperlab as dl
+from damperlab.model import compile_parameters, equilibrium_state, SIGNAL_NAMES
+from damperlab.solver import rhs_function, signals_at
+p = dl.default_parameters()
+m = compile_parameters(p)
+drive = dl.RandomDrive.from_test(p.test)
+grid = drive.samples(2000.0, p.test.settle_time)
+y0 = equilibrium_state(p, m)
+f = rhs_function(m, grid)
+times = -p.test.settle_time + np.arange(int(round((p.test.settle_time + p.test.duration) * 2000))) / 2000.0
+t = time.perf_counter()
+sol = solve_ivp(f, (times[0], times[-1]), y0, method="LSODA", t_eval=times, rtol=1e-6, atol=1e-6 * m.state_scale)
+elapsed = time.perf_counter() - t
+sig = signals_at(m, grid, sol.t, sol.y.T)
+acc = sig[int(round(p.test.settle_time * 2000)):, SIGNAL_NAMES.index("rod_acceleration")]
+np.save(OUT, acc)
+print(json.dumps({"seconds": elapsed, "status": int(sol.status), "nfev": int(sol.nfev)}))
+"""
+
+
+def log_psd_error_db(a, b):
+    from damperlab.spectra import welch_psd
+
+    f, pa = welch_psd(a, 2000.0)
+    _, pb = welch_psd(b, 2000.0)
+    keep = f <= 500.0
+    return float(np.max(np.abs(10 * np.log10(pa[keep] / pb[keep]))))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument("--skip-baseline", action="store_true")
+    args = parser.parse_args()
+
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        cold = subprocess.run([sys.executable, "-c", CHILD_COMPILE], env=env, capture_output=True, text=True, check=True)
+        warm = subprocess.run([sys.executable, "-c", CHILD_COMPILE], env=env, capture_output=True, text=True, check=True)
+    cold_import, cold_first = map(float, cold.stdout.split())
+    warm_import, warm_first = map(float, warm.stdout.split())
+    print(f"JIT compile (cold cache, new process): import {cold_import:.2f} s + first call {cold_first:.2f} s")
+    print(f"cached (second process):               import {warm_import:.2f} s + first call {warm_first:.2f} s")
+
+    import damperlab as dl
+
+    p = dl.default_parameters()
+    drive = dl.RandomDrive.from_test(p.test)
+    dl.simulate(p, dl.RandomDrive(duration=0.05, seed=0), settle_time=0.0)  # load compiled code
+    times, result = [], None
+    for _ in range(args.runs):
+        t = time.perf_counter()
+        result = dl.simulate(p, drive)
+        times.append(time.perf_counter() - t)
+    median = statistics.median(times)
+    simulated = p.test.duration + p.test.settle_time
+    print(f"default 10 s random test ({simulated:.1f} s simulated incl. settling, 2 kHz output, "
+          f"{result.attrs['substeps']} substeps, newton_tol {result.attrs['newton_tol']}):")
+    print(f"  wall time per run: median {median:.3f} s of {args.runs} (min {min(times):.3f}, max {max(times):.3f})")
+    print(f"  real-time factor: {p.test.duration / median:.1f}x (window) / {simulated / median:.1f}x (incl. settling)")
+
+    t = time.perf_counter()
+    reference = dl.simulate(p, drive, substeps=32, newton_tol=1e-9)
+    print(f"tight reference (SDIRK3, 64 kHz, newton_tol 1e-9): {time.perf_counter() - t:.2f} s")
+    err = log_psd_error_db(result["rod_acceleration"], reference["rod_acceleration"])
+    print(f"  rod-acceleration log-PSD error, max over 0-500 Hz bins: {err:.4f} dB")
+
+    if args.skip_baseline:
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "acc.npy")
+        env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+        child = CHILD_BASELINE.replace("OUT", repr(out))
+        run = subprocess.run([sys.executable, "-c", child], env=env, capture_output=True, text=True, check=True)
+        info = json.loads(run.stdout.strip().splitlines()[-1])
+        base_acc = np.load(out)
+    n = min(len(base_acc), len(reference["rod_acceleration"]))
+    base_err = log_psd_error_db(base_acc[:n], reference["rod_acceleration"][:n])
+    print(f"pure-Python baseline: solve_ivp LSODA rtol 1e-6, model code with numba disabled: "
+          f"{info['seconds']:.1f} s ({info['nfev']} rhs calls, status {info['status']}), "
+          f"PSD error {base_err:.4f} dB")
+    print(f"  speed ratio baseline / damperlab: {info['seconds'] / median:.0f}x")
+
+
+if __name__ == "__main__":
+    main()

@@ -371,6 +371,19 @@ def test_global_study_on_the_oscillator(tmp_path):
                              method="morris", executor=ex, response=Oscillator(), progress=False)
     assert list(g.dataset["factor"].values) == ["topmount", "inert"]
     assert list(g.dataset["variable"].values) == ["k", "c", "inert"]
+    from damperlab.plotting.sensitivity import global_figures
+
+    assert global_figures(g, tmp_path / "fig", formats=("png",))[0].stat().st_size > 1000
+    # two factors on one path multiply: k = nominal * s1 * s2
+    twice = (factors[0], Factor("k_again", (K_PATH,), bounds=(0.5, 1.5)))
+    with make_executor("serial") as ex:
+        t = run_global_study(_definition(global_factors=twice, morris=MorrisMethod(trajectories=2, seed=4)),
+                             None, ex, tmp_path / "twice", method="morris", response=Oscillator(), progress=False)
+    store = StudyStore(tmp_path / "twice")
+    stored = sorted(store.load(key)[1]["changes"][K_PATH] for key in store.keys())
+    k0 = dl.default_parameters().damper.topmount.stiffness
+    expected = sorted(set(k0 * t.dataset["multiplier"].values.prod(axis=1)))
+    np.testing.assert_allclose(stored, expected, rtol=1e-12)
 
 
 # --------------------------------------------------------------------------- the real model

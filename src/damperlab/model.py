@@ -147,7 +147,7 @@ def evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, dy, sig):
     """Right-hand side ``dy`` = f(t, y) and, in ``sig``, every named signal (order of SIGNALS).
 
     Returns the smaller of the two working-chamber volumes over its initial value (< 0 means
-    the stroke left the damper) — a cheap check for the solver.
+    the stroke left the damper; the volumes are then floored so the call stays finite).
     """
     K = c[0]
     rho0 = c[1]

@@ -161,6 +161,26 @@ def _stage(t, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, 
 
 
 @jit
+def _volume_margins(y, c):
+    """Smallest working-chamber volume over its initial value, and the same for the actuator."""
+    stroke = y[0] - y[2]
+    damper_margin = min((c[8] + c[7] * stroke) / c[8], (c[9] - c[6] * stroke) / c[9])
+    actuator_margin = min(1.0 + c[20] * y[2] / c[21], 1.0 - c[20] * y[2] / c[21])
+    return damper_margin, actuator_margin
+
+
+@jit
+def _failure(status, y, c):
+    """A failure near the end of the stroke is reported as the stroke limit it really is."""
+    damper_margin, actuator_margin = _volume_margins(y, c)
+    if damper_margin < 0.1:
+        return STROKE_LIMIT
+    if actuator_margin < 0.1:
+        return ACTUATOR_LIMIT
+    return status
+
+
+@jit
 def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale,
                tol, out_start, signals, stats):
     n = y0.shape[0]
@@ -188,7 +208,7 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
     # pending sub-step lengths of the retry by halving (top of the stack = depth)
     h_stack = np.empty(64)
     t = t_start
-    margin = evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, f, sig)
+    evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, f, sig)
     _jacobian(t, y, f, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, wy, wf, sig)
     h_mat = out_dt / substeps
     _newton_matrix(jac, h_mat, scale, lu, piv)
@@ -196,7 +216,7 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
     n_total = n_out + out_start
     for k in range(n_total):
         if k >= out_start:
-            margin = evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, wf, sig)
+            evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, wf, sig)
             signals[k - out_start, :] = sig
         for s in range(substeps):
             t_end = t_start + (k * substeps + s + 1) * (out_dt / substeps)
@@ -248,6 +268,9 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                     else:
                         it = max(it, it3)
                 if ok:
+                    for i in range(n):
+                        if not math.isfinite(y3[i]):
+                            return _failure(NOT_FINITE, y, c), t
                     t = t + h
                     y[:] = y3
                     f[:] = k3
@@ -263,9 +286,11 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                         jac_fresh = True
                         stats[1] += 1
                     depth -= 1
-                    for i in range(n):
-                        if not math.isfinite(y[i]):
-                            return NOT_FINITE, t
+                    damper_margin, actuator_margin = _volume_margins(y, c)
+                    if damper_margin <= 0.0:
+                        return STROKE_LIMIT, t
+                    if actuator_margin <= 0.0:
+                        return ACTUATOR_LIMIT, t
                 elif not jac_fresh:
                     evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, f, sig)
                     _jacobian(t, y, f, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, wy, wf, sig)
@@ -278,13 +303,8 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                     h_stack[depth + 1] = 0.5 * h
                     depth += 1
                 else:
-                    return NEWTON_FAILED, t
+                    return _failure(NEWTON_FAILED, y, c), t
             t = t_end  # remove round-off drift: steps stay on the output grid
-        margin = evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, wf, sig)
-        if margin <= 0.0:
-            return STROKE_LIMIT, t
-        if sig[31] <= 0.0 or sig[32] <= 0.0:
-            return ACTUATOR_LIMIT, t
     return OK, t
 
 
@@ -369,9 +389,18 @@ def integrate_reference(model: CompiledModel, y0: np.ndarray, drive_grid: tuple,
     if SciPy reports a failure.
     """
     f = rhs_function(model, drive_grid)
+    t0, dt, xs, vs = drive_grid
+    args = (model.constants, model.table_x, model.table_y, model.table_d, model.table_n, model.scales,
+            float(t0), float(dt), xs, vs, model.state_scale)
+    work = (np.empty(N_STATES), np.empty(N_STATES), np.empty(N_SIGNALS))
+
+    def jac(t, y):
+        out = np.empty((N_STATES, N_STATES))
+        _jacobian(t, np.ascontiguousarray(y), f(t, y), *args, out, *work)
+        return out
     times = t_start + (out_start + np.arange(n_out)) / out_rate
     sol = solve_ivp(f, (t_start, times[-1]), np.asarray(y0, dtype=float), method=method, t_eval=times,
-                    rtol=rtol, atol=rtol * model.state_scale)
+                    rtol=rtol, atol=rtol * model.state_scale, jac=jac if method in ("Radau", "BDF", "LSODA") else None)
     if sol.status != 0:
         raise RuntimeError(f"reference solver failed: {sol.message}")
     return signals_at(model, drive_grid, sol.t, sol.y.T)

@@ -99,8 +99,9 @@ class StudyDefinition:
         object.__setattr__(self, "frequency_range", (lo, hi))
         if self.seed is not None and (isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0):
             raise InputError(f"seed must be a non-negative integer, got {self.seed!r}")
-        if not self.bands:
-            raise InputError("a study needs at least one band")
+        for name in ("factors", "ranges", "bands", "global_factors"):
+            if not getattr(self, name):
+                raise InputError(f"a study needs at least one of {name.replace('_', ' ')}")
         for kind, items in (("factor", self.factors), ("range", self.ranges), ("band", self.bands),
                             ("global factor", self.global_factors)):
             names = [item.name for item in items]

@@ -173,7 +173,10 @@ class SobolMethod:
                             scramble=self.scramble, seed=self.seed)
 
     def analyze(self, problem: dict, x: np.ndarray, y: np.ndarray) -> dict[str, np.ndarray]:
-        """S1, ST (and S2) with bootstrap confidence half-widths per output; NaN if a run failed.
+        """S1, ST (and S2) with bootstrap confidence half-widths per output.
+
+        All indices are NaN if a run failed (Saltelli's estimators need every run) or the
+        output does not vary.
 
         Returns
         -------

@@ -135,7 +135,10 @@ def evaluate_runs(runs: Sequence[Run], response, executor: Executor, store: Stud
     -------
     RunReport
     """
-    unique = list({run.key: run for run in reversed(runs)}.values())[::-1]
+    first: dict[str, Run] = {}
+    for run in runs:
+        first.setdefault(run.key, run)
+    unique = list(first.values())
     computation = response.describe()
     reused = sum(1 for run in unique if run.key in store)
     todo = []

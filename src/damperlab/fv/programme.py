@@ -1,0 +1,260 @@
+"""The F–v test programme: a ladder of sine tests at increasing peak velocity, as data.
+
+Each point is a sine stroke x = a·sin(2π f t) of amplitude a [m] whose nominal peak velocity
+v = 2π f a [m/s] is the ladder's velocity; with one amplitude for all points the frequency
+grows with the velocity (a constant-stroke programme). Programmes are stored as small TOML
+files; the shipped presets live in ``damperlab/fv/presets`` (:data:`PRESETS`)::
+
+    name = "default"
+    velocities = [0.05, 0.13, 0.26, 0.52, 1.0]   # [m/s]; or frequencies = [...] [Hz]
+    amplitude = 0.05                             # [m], one value or one per point
+    cycles = 2
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+from ..drives import SineDrive
+from ..errors import InputError
+
+DEFAULT_PRESET = "default"
+_KEYS = ("name", "description", "velocities", "frequencies", "amplitude", "cycles", "settle_cycles",
+         "output_rate", "substeps")
+
+
+def _preset_names() -> tuple[str, ...]:
+    folder = resources.files("damperlab.fv").joinpath("presets")
+    return tuple(sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml")))
+
+
+@dataclass(frozen=True)
+class FVProgramme:
+    """A ladder of sine tests, one per nominal peak velocity.
+
+    Parameters
+    ----------
+    velocities : sequence of float
+        Nominal peak stroke velocities 2π·f·a [m/s], positive and distinct.
+    amplitude : float or sequence of float
+        Stroke amplitude a [m] (half the peak-to-peak stroke), one for all points or one per
+        point.
+    cycles : int
+        Sine cycles analysed per point (after settling).
+    settle_cycles : float
+        Settling before the analysed window, in cycles of each point; the simulation settles
+        for the longer of this and ``parameters.test.settle_time`` [s].
+    output_rate : float
+        Sample rate of the simulated signals [Hz].
+    substeps : int
+        Solver steps per output sample (the step is 1/(output_rate·substeps)).
+    name, description : str
+        What the programme is.
+
+    Attributes
+    ----------
+    amplitudes : tuple of float
+        Amplitude of each point [m].
+    frequencies : tuple of float
+        Sine frequency of each point, v / (2π a) [Hz].
+    """
+
+    velocities: tuple[float, ...] = (0.05, 0.13, 0.26, 0.52, 1.0)
+    amplitude: float | tuple[float, ...] = 0.05
+    cycles: int = 2
+    settle_cycles: float = 0.5
+    output_rate: float = 1000.0
+    substeps: int = 4
+    name: str = DEFAULT_PRESET
+    description: str = ""
+
+    def __post_init__(self):
+        where = f"F–v programme {self.name!r}"
+        velocities = _positive_floats(self.velocities, "velocities", "m/s", where)
+        if len(set(velocities)) != len(velocities):
+            raise InputError(f"{where}: velocities must be distinct, got {list(velocities)}")
+        amplitude = self.amplitude
+        if isinstance(amplitude, (int, float)) and not isinstance(amplitude, bool):
+            amplitude = float(amplitude)
+            amplitudes = _positive_floats([amplitude], "amplitude", "m", where) * len(velocities)
+        else:
+            amplitude = amplitudes = _positive_floats(amplitude, "amplitude", "m", where)
+            if len(amplitudes) != len(velocities):
+                raise InputError(f"{where}: {len(amplitudes)} amplitudes for {len(velocities)} velocities "
+                                 "(give one amplitude, or one per velocity)")
+        if isinstance(self.cycles, bool) or not isinstance(self.cycles, int) or self.cycles < 1:
+            raise InputError(f"{where}: cycles must be an integer >= 1, got {self.cycles!r}")
+        if isinstance(self.substeps, bool) or not isinstance(self.substeps, int) or self.substeps < 1:
+            raise InputError(f"{where}: substeps must be an integer >= 1, got {self.substeps!r}")
+        settle = _number(self.settle_cycles, "settle_cycles", where)
+        rate = _number(self.output_rate, "output_rate", where)
+        if settle < 0 or rate <= 0:
+            raise InputError(f"{where}: need settle_cycles >= 0 and output_rate > 0 [Hz], got "
+                             f"{self.settle_cycles!r} and {self.output_rate!r}")
+        frequencies = tuple(v / (2 * math.pi * a) for v, a in zip(velocities, amplitudes))
+        if max(frequencies) >= rate / 20:
+            raise InputError(f"{where}: output_rate = {rate:g} Hz gives fewer than 20 samples per cycle at "
+                             f"{max(frequencies):.4g} Hz")
+        for name, value in (("velocities", velocities), ("amplitude", amplitude), ("settle_cycles", settle),
+                            ("output_rate", rate), ("amplitudes", amplitudes), ("frequencies", frequencies)):
+            object.__setattr__(self, name, value)
+
+    @classmethod
+    def from_frequencies(cls, frequencies: Sequence[float], amplitude: float | Sequence[float], **options):
+        """A programme given by sine frequencies [Hz] and amplitude(s) [m] instead of velocities."""
+        frequencies = _positive_floats(frequencies, "frequencies", "Hz", "F–v programme")
+        amplitudes = ([float(amplitude)] * len(frequencies) if isinstance(amplitude, (int, float))
+                      else list(amplitude))
+        if len(amplitudes) != len(frequencies):
+            raise InputError(f"F–v programme: {len(amplitudes)} amplitudes for {len(frequencies)} frequencies")
+        velocities = tuple(2 * math.pi * f * a for f, a in zip(frequencies, amplitudes))
+        amp = amplitude if isinstance(amplitude, (int, float)) else tuple(amplitudes)
+        return cls(velocities=velocities, amplitude=amp, **options)
+
+    @property
+    def n_points(self) -> int:
+        """Number of ladder points."""
+        return len(self.velocities)
+
+    def drive(self, index: int) -> SineDrive:
+        """The sine drive of point ``index`` (``cycles`` cycles)."""
+        return SineDrive(amplitude=self.amplitudes[index], frequency=self.frequencies[index], cycles=self.cycles)
+
+    def settle_time(self, index: int, minimum: float) -> float:
+        """Settling time of point ``index`` [s]: the longer of ``settle_cycles`` cycles and ``minimum`` [s]."""
+        return max(float(minimum), self.settle_cycles / self.frequencies[index])
+
+    def with_velocities(self, velocities: Sequence[float], **changes) -> "FVProgramme":
+        """The same programme at other velocities [m/s] and with ``changes`` to its other fields.
+
+        The amplitude is kept if it is one value; a per-point amplitude must be given anew.
+        """
+        if "amplitude" not in changes and not isinstance(self.amplitude, float):
+            raise InputError(f"F–v programme {self.name!r} has one amplitude per point: give amplitude= "
+                             "for the new velocities")
+        changes.setdefault("amplitude", self.amplitude)
+        return dataclasses.replace(self, velocities=tuple(velocities), **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values (TOML/JSON-ready)."""
+        return {"name": self.name, "description": self.description, "velocities": list(self.velocities),
+                "amplitude": self.amplitude if isinstance(self.amplitude, float) else list(self.amplitude),
+                "cycles": self.cycles, "settle_cycles": self.settle_cycles, "output_rate": self.output_rate,
+                "substeps": self.substeps}
+
+    def to_toml(self) -> str:
+        """The programme as TOML text that :func:`load_programme` reads back to an equal programme."""
+        units = {"velocities": "[m/s] nominal peak stroke velocities", "amplitude": "[m] stroke amplitude",
+                 "cycles": "analysed cycles per point", "settle_cycles": "settling before the window [cycles]",
+                 "output_rate": "[Hz] sample rate of the simulated signals",
+                 "substeps": "solver steps per output sample"}
+        lines = ["# damperlab F-v test programme"]
+        for key, value in self.to_dict().items():
+            text = _toml_value(value)
+            lines.append(f"{key} = {text}" + (f"  # {units[key]}" if key in units else ""))
+        return "\n".join(lines) + "\n"
+
+
+def programme_from_dict(data: Mapping[str, Any], origin: str = "dict") -> FVProgramme:
+    """Build a programme from plain values (the TOML keys); unknown keys are an error.
+
+    Exactly one of ``velocities`` [m/s] and ``frequencies`` [Hz] must be given.
+    """
+    for key in data:
+        if key not in _KEYS:
+            hint = difflib.get_close_matches(key, _KEYS, n=1, cutoff=0.5)
+            raise InputError(f"{origin}: unknown programme key {key!r}"
+                             + (f"; did you mean {hint[0]!r}?" if hint else "") + f" (known: {', '.join(_KEYS)})")
+    options = {k: v for k, v in data.items() if k not in ("velocities", "frequencies")}
+    if isinstance(options.get("amplitude"), list):
+        options["amplitude"] = tuple(options["amplitude"])
+    if ("velocities" in data) == ("frequencies" in data):
+        raise InputError(f"{origin}: give exactly one of 'velocities' [m/s] and 'frequencies' [Hz]")
+    try:
+        if "frequencies" in data:
+            amplitude = options.pop("amplitude", FVProgramme.amplitude)
+            return FVProgramme.from_frequencies(data["frequencies"], amplitude, **options)
+        return FVProgramme(velocities=tuple(_as_list(data["velocities"], "velocities", origin)), **options)
+    except InputError as exc:
+        raise InputError(f"{origin}: {exc}") from None
+    except TypeError as exc:
+        raise InputError(f"{origin}: {exc}") from None
+
+
+def load_programme(source: str | Path = DEFAULT_PRESET) -> FVProgramme:
+    """A programme from a preset name (see :data:`PRESETS`) or a TOML file.
+
+    Parameters
+    ----------
+    source : str or path-like
+        Preset name such as ``"default"`` or ``"quick"``, or the path of a TOML file.
+
+    Raises
+    ------
+    InputError
+        For an unknown preset, a missing or invalid file, or invalid values.
+    """
+    text_source = str(source)
+    if text_source in PRESETS:
+        text = resources.files("damperlab.fv").joinpath(f"presets/{text_source}.toml").read_text()
+        origin = f"preset {text_source!r}"
+    else:
+        path = Path(source)
+        if not path.is_file():
+            hint = difflib.get_close_matches(text_source, PRESETS, n=1, cutoff=0.5)
+            raise InputError(f"{source}: no such programme file or preset (presets: {', '.join(PRESETS)})"
+                             + (f"; did you mean {hint[0]!r}?" if hint else ""))
+        text, origin = path.read_text(), f"file {path}"
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{origin}: not valid TOML: {exc}") from None
+    return programme_from_dict(data, origin)
+
+
+def save_programme(programme: FVProgramme, path: str | Path) -> Path:
+    """Write ``programme`` as TOML to ``path`` (a temporary file renamed into place)."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(programme.to_toml())
+    tmp.replace(path)
+    return path
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    return repr(value)
+
+
+def _as_list(values: Any, name: str, where: str) -> list:
+    if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
+        raise InputError(f"{where}: {name} must be a list of numbers, got {values!r}")
+    return list(values)
+
+
+def _number(value: Any, name: str, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise InputError(f"{where}: {name} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def _positive_floats(values: Any, name: str, unit: str, where: str) -> tuple[float, ...]:
+    out = tuple(_number(v, name, where) for v in _as_list(values, name, where))
+    if not out:
+        raise InputError(f"{where}: {name} is empty")
+    if any(v <= 0 for v in out):
+        raise InputError(f"{where}: {name} must be positive [{unit}], got {list(out)}")
+    return out
+
+
+PRESETS: tuple[str, ...] = _preset_names()

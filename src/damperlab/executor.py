@@ -241,7 +241,8 @@ class Executor:
         try:
             while pending:
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for future in done:
+                interrupt: BaseException | None = None
+                for future in sorted(done, key=futures.__getitem__):
                     i = futures[future]
                     try:
                         deliver(TaskOutcome(i, *future.result()))
@@ -249,6 +250,10 @@ class Executor:
                         broken = broken or isinstance(exc, BrokenProcessPool)
                         deliver(TaskOutcome(i, error=f"{type(exc).__name__}: {exc}",
                                             traceback="".join(traceback.format_exception(exc))))
+                    except BaseException as exc:  # a task was interrupted: deliver the finished ones first
+                        interrupt = interrupt or exc
+                if interrupt is not None:
+                    raise interrupt
         except BaseException:
             for future in pending:
                 future.cancel()

@@ -1,0 +1,218 @@
+"""Model evaluations of a calibration: residuals, a finite-difference Jacobian in parallel, the log.
+
+How the Jacobian is obtained
+----------------------------
+By forward finite differences in the unit coordinates u (:mod:`damperlab.calibration.free`):
+column j is (ε(u + h·e_j) − ε(u)) / h with h = ``fd_step`` (default 1e-3 of the parameter's
+range, taken backwards at the upper bound). This is sound because the solver is a fixed-step
+SDIRK3 aligned to the output grid: its steps do not change with the parameters, so ε(u) is a
+smooth function (with an adaptive solver such differences were wrong by 2–500 %, see
+``solver-notes.md``); the model runs use a tight Newton tolerance (1e-7) for the same reason.
+
+Cost: one model run per free parameter, on top of the run at u itself (which the optimiser
+has already made). The columns are independent runs, computed in parallel by a
+:class:`concurrent.futures.ProcessPoolExecutor` of ``workers`` processes (default
+min(2, cores)); with 2 workers a 4-parameter Jacobian takes two rounds of model runs.
+Single evaluations (trial points, line searches, Nelder–Mead) run one at a time in this
+process, where they are the critical path anyway. The pool is started at the first Jacobian,
+after the first evaluation in this process, so the forked workers inherit its loaded code.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import SimulationError
+from .problem import CalibrationProblem
+
+_worker_model = None  # the ModelSpectrum of a worker process, set by its pool initializer
+
+
+def _init_worker(model) -> None:
+    global _worker_model
+    _worker_model = model
+
+
+def _run_in_worker(updates):
+    return _guarded(_worker_model, updates)
+
+
+def _guarded(model, updates):
+    """(log-PSD, None) or (None, failure message): a failed model run is an outcome, not a crash."""
+    try:
+        return model(updates), None
+    except SimulationError as exc:
+        return None, str(exc)
+
+
+def available_workers() -> int:
+    """Cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+class ModelPool:
+    """Worker processes for the Jacobian columns, started on first use; a context manager.
+
+    Parameters
+    ----------
+    problem : CalibrationProblem
+        Its :attr:`~CalibrationProblem.model` is handed to each worker once, at start-up.
+    workers : int, optional
+        Number of processes; default min(2, cores). 1 runs everything in this process.
+    """
+
+    def __init__(self, problem: CalibrationProblem, workers: int | None = None):
+        self.model = problem.model
+        self.workers = max(1, int(workers if workers is not None else min(2, available_workers())))
+        self._pool: ProcessPoolExecutor | None = None
+
+    def map(self, tasks: list[dict]) -> list[tuple]:
+        """Run the model for each ``{path: value}`` task; outcomes in task order."""
+        if self.workers == 1 or len(tasks) == 1:
+            return [_guarded(self.model, task) for task in tasks]
+        if self._pool is None:
+            self._pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_init_worker,
+                                             initargs=(self.model,))
+        return [future.result() for future in [self._pool.submit(_run_in_worker, task) for task in tasks]]
+
+    def close(self) -> None:
+        """Stop the worker processes."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+    def __enter__(self) -> "ModelPool":
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """One model evaluation of a calibration.
+
+    Attributes
+    ----------
+    values : tuple of float
+        Free values [units of each parameter].
+    cost : float
+        Σ ε² [-]; inf if the model run failed.
+    purpose : str
+        ``"point"`` (asked for by the optimiser) or ``"jacobian"`` (a finite-difference column).
+    elapsed : float
+        Time since the optimiser started [s].
+    error : str or None
+        Failure message of the model run.
+    """
+
+    values: tuple
+    cost: float
+    purpose: str
+    elapsed: float
+    error: str | None = None
+
+
+class Evaluator:
+    """Residuals and Jacobians of one optimiser run, cached by point, every evaluation logged.
+
+    Parameters
+    ----------
+    problem : CalibrationProblem
+        The problem.
+    pool : ModelPool
+        Where batches of model runs go.
+    fd_step : float
+        Forward-difference step in unit coordinates [-] (fraction of each parameter's range).
+    progress : callable, optional
+        Called as ``progress(evaluations, best_cost)`` after each evaluation or batch.
+    """
+
+    def __init__(self, problem: CalibrationProblem, pool: ModelPool, *, fd_step: float = 1e-3, progress=None):
+        self.problem = problem
+        self.pool = pool
+        self.fd_step = float(fd_step)
+        self.progress = progress
+        self.log: list[Evaluation] = []
+        self._residuals: dict[bytes, np.ndarray] = {}
+        self._jacobians: dict[bytes, np.ndarray] = {}
+        self._start = time.perf_counter()
+
+    @property
+    def evaluations(self) -> int:
+        """Model runs so far."""
+        return len(self.log)
+
+    @property
+    def elapsed(self) -> float:
+        """Wall time since the evaluator was made [s]."""
+        return time.perf_counter() - self._start
+
+    def _record(self, u, outcome, purpose):
+        spectrum, error = outcome
+        if spectrum is None:
+            r = np.full(len(self.problem.frequencies), np.nan)
+            cost = np.inf
+        else:
+            r = self.problem.residual_of(spectrum)
+            cost = float(r @ r)
+        self.log.append(Evaluation(tuple(self.problem.values(u).tolist()), cost, purpose, self.elapsed, error))
+        return r
+
+    def _report(self):
+        if self.progress is not None:
+            self.progress(self.evaluations, min(e.cost for e in self.log))
+
+    def residual(self, u) -> np.ndarray:
+        """ε at unit coordinates ``u`` (NaN entries if the model run failed)."""
+        u = np.asarray(u, dtype=float)
+        key = u.tobytes()
+        if key not in self._residuals:
+            outcome = _guarded(self.problem.model, self.problem.updates(u))  # in this process: see module notes
+            self._residuals[key] = self._record(u, outcome, "point")
+            self._report()
+        return self._residuals[key]
+
+    def cost(self, u) -> float:
+        """Σ ε² at ``u`` [-]; inf where the model fails."""
+        r = self.residual(u)
+        return float(r @ r) if np.all(np.isfinite(r)) else np.inf
+
+    def jacobian(self, u) -> np.ndarray:
+        """∂ε/∂u by forward differences, columns in parallel (see the module notes).
+
+        Raises
+        ------
+        SimulationError
+            If the model fails at u or at a perturbed point.
+        """
+        u = np.asarray(u, dtype=float)
+        key = u.tobytes()
+        if key in self._jacobians:
+            return self._jacobians[key]
+        r0 = self.residual(u)
+        if not np.all(np.isfinite(r0)):
+            raise SimulationError(f"cannot differentiate at {self.problem.updates(u)}: the model run failed there")
+        steps = np.where(u + self.fd_step <= 1.0, self.fd_step, -self.fd_step)
+        points = [u + steps[j] * np.eye(len(u))[j] for j in range(len(u))]
+        outcomes = self.pool.map([self.problem.updates(p) for p in points])
+        columns = []
+        for point, step, outcome in zip(points, steps, outcomes):
+            r = self._record(point, outcome, "jacobian")
+            if outcome[0] is None:
+                raise SimulationError(f"finite-difference run at {self.problem.updates(point)} failed: {outcome[1]}")
+            columns.append((r - r0) / step)
+        self._report()
+        self._jacobians[key] = np.column_stack(columns)
+        return self._jacobians[key]
+
+
+__all__ = ["Evaluation", "Evaluator", "ModelPool", "available_workers"]

@@ -298,7 +298,20 @@ class Executor:
 
 
 def make_executor(scheduler: str | None = None, workers: int | None = None) -> Executor:
-    """An :class:`Executor` for ``scheduler`` (see there); None gives local processes on every core."""
+    """An :class:`Executor`: local processes by default, in this process, or on Dask.
+
+    Parameters
+    ----------
+    scheduler : str, optional
+        None: local processes; ``"serial"``; ``"local"``/``"local:N"``: a Dask LocalCluster
+        of N workers; ``"tcp://host:port"``: a running Dask scheduler (see :class:`Executor`).
+    workers : int, optional
+        Local processes or LocalCluster workers; default: the available cores.
+
+    Returns
+    -------
+    Executor
+    """
     return Executor(scheduler, workers)
 
 

@@ -309,17 +309,20 @@ def equilibrium_state(params: Parameters, model: CompiledModel) -> np.ndarray:
             return damper.reserve_pressure(m_res, d.gas_mass, c["reserve_volume"], oil, gas, c["rt_over_m"],
                                            c["atmospheric_pressure"], c["bulk_modulus"]) - p
         p_ini = params.damper.geometry.gas_pressure
-        return brentq(mismatch, 0.2 * p_ini, 5 * p_ini, xtol=1e-9, rtol=1e-14), v_reb, v_com
+        return brentq(mismatch, 1e-3 * p_ini, 1e3 * p_ini, xtol=1e-9, rtol=1e-14), v_reb, v_com
 
     def force_balance(stroke):
         p = pressure_at(stroke)[0]
         return c["topmount_stiffness"] * stroke + (p - c["atmospheric_pressure"]) * d.rod_area
 
-    limit = 0.5 * min(-d.rebound_stroke_limit, d.compression_stroke_limit)
+    # search strokes that keep both chambers and at least 10 % of the gas charge
+    limit = min(0.5 * min(-d.rebound_stroke_limit, d.compression_stroke_limit),
+                0.9 * d.gas_volume_initial / d.rod_area)
     try:
         stroke = brentq(force_balance, -limit, limit, xtol=1e-15, rtol=1e-14)
     except ValueError:
-        raise ParameterError("no static equilibrium of the rod on the topmount within half the stroke: "
+        raise ParameterError("no static equilibrium of the rod on the topmount within half the stroke "
+                             "and 90 % of the gas volume: "
                              f"gas force {(params.damper.geometry.gas_pressure - 1e5) * d.rod_area:.4g} N vs "
                              f"damper.topmount.stiffness = {params.damper.topmount.stiffness!r} N/m") from None
     p, v_reb, v_com = pressure_at(stroke)
@@ -336,8 +339,8 @@ def equilibrium_state(params: Parameters, model: CompiledModel) -> np.ndarray:
         return [(q_a - leak) * 1e6, (q_b + leak) * 1e6]
 
     guess = [0.0, 0.5e-6 * (c["supply_pressure"] + c["return_pressure"] + dp_act)]
-    sol, info, ok, _ = fsolve(flows, guess, full_output=True, xtol=1e-13)
-    if ok != 1:
+    sol, info, _, _ = fsolve(flows, guess, full_output=True, xtol=1e-13)
+    if not np.max(np.abs(info["fvec"])) < 1e-9:  # flows in 1e-6 m^3/s: residual below 1e-15 m^3/s
         raise ParameterError("the tester finds no rest state: the servo-valve cannot feed the cross-port leakage "
                              f"({info.get('fvec')})")
     x_v, p_a = sol[0] * 1e-3, sol[1] * 1e6

@@ -38,14 +38,14 @@ def _init_worker(model) -> None:
     _worker_model = model
 
 
-def _run_in_worker(updates):
-    return _guarded(_worker_model, updates)
+def _run_in_worker(updates, full=False):
+    return _guarded(_worker_model, updates, full)
 
 
-def _guarded(model, updates):
-    """(log-PSD, None) or (None, failure message): a failed model run is an outcome, not a crash."""
+def _guarded(model, updates, full=False):
+    """(model output, None) or (None, failure message): a failed model run is an outcome, not a crash."""
     try:
-        return model(updates), None
+        return model(updates, full), None
     except SimulationError as exc:
         return None, str(exc)
 
@@ -74,14 +74,18 @@ class ModelPool:
         self.workers = max(1, int(workers if workers is not None else min(2, available_workers())))
         self._pool: ProcessPoolExecutor | None = None
 
-    def map(self, tasks: list[dict]) -> list[tuple]:
-        """Run the model for each ``{path: value}`` task; outcomes in task order."""
+    def map(self, tasks: list[dict], full: bool = False) -> list[tuple]:
+        """Run the model for each ``{path: value}`` task; ``(output, error)`` pairs in task order.
+
+        The output is the log-PSD over the band, or with ``full`` the pair (log-PSD, rod
+        acceleration [m/s^2]); it is None, and the error a message, where the model run failed.
+        """
         if self.workers == 1 or len(tasks) == 1:
-            return [_guarded(self.model, task) for task in tasks]
+            return [_guarded(self.model, task, full) for task in tasks]
         if self._pool is None:
             self._pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_init_worker,
                                              initargs=(self.model,))
-        return [future.result() for future in [self._pool.submit(_run_in_worker, task) for task in tasks]]
+        return [future.result() for future in [self._pool.submit(_run_in_worker, task, full) for task in tasks]]
 
     def close(self) -> None:
         """Stop the worker processes."""
@@ -185,6 +189,10 @@ class Evaluator:
         """Σ ε² at ``u`` [-]; inf where the model fails."""
         r = self.residual(u)
         return float(r @ r) if np.all(np.isfinite(r)) else np.inf
+
+    def cached_jacobian(self, u) -> np.ndarray | None:
+        """The Jacobian at ``u`` if this evaluator has computed it, else None (no model run)."""
+        return self._jacobians.get(np.asarray(u, dtype=float).tobytes())
 
     def jacobian(self, u) -> np.ndarray:
         """∂ε/∂u by forward differences, columns in parallel (see the module notes).

@@ -104,7 +104,10 @@ class FreeParameter:
     def untransformed(self, t):
         """Inverse of :meth:`transformed`."""
         t = np.asarray(t, dtype=float)
-        return 10.0 ** t if self.transform == "log10" else t
+        if self.transform != "log10":
+            return t
+        with np.errstate(over="ignore"):  # an interval bound beyond 1e308 is inf
+            return 10.0 ** t
 
     @property
     def span(self) -> float:

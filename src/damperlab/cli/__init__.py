@@ -13,7 +13,7 @@ import sys
 
 from ..errors import InputError, SimulationError
 
-COMMANDS = ("params", "simulate", "demo")
+COMMANDS = ("params", "simulate", "sensitivity", "demo")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,7 +1,8 @@
 """``damperlab demo``: the main job on the embedded defaults, into ``demo-output/``.
 
-Simulates the paper's random vibration test on the paper's parameter set and writes the
-result, its figures and the tester's tracking response.
+Simulates the paper's random vibration test on the paper's parameter set (result, figures,
+the tester's tracking), then runs the paper's one-at-a-time sensitivity study (±10 % and
+±30 %, Table 4) on both cores with its Pareto charts and contributor map.
 """
 
 from __future__ import annotations
@@ -44,5 +45,18 @@ def run(args) -> int:
     print(f"   rod acceleration rms {s['rod_acceleration_rms_m_s2']:.3g} m/s^2, peak damper force "
           f"{s['peak_force_N']:.4g} N, solver {s['run_time_s']:.2f} s ({time.perf_counter() - start:.1f} s with "
           f"figures) -> {sim_dir}")
+    start = _step("sensitivity: the paper's one-at-a-time study, low (±10 %) and high (±30 %) ranges")
+    from ..executor import make_executor
+    from ..plotting.sensitivity import oat_figures
+    from ..sensitivity import StudyDefinition, run_oat_study
+
+    sens_dir = output_dir(out / "sensitivity")
+    with make_executor() as executor:
+        oat = run_oat_study(StudyDefinition(), params, executor, sens_dir / "runs")
+    oat.save(sens_dir)
+    oat_figures(oat, sens_dir)
+    print(oat.summary())
+    print(f"   {time.perf_counter() - start:.1f} s -> {sens_dir}")
+
     print(f"demo finished: outputs in {out}/")
     return 0

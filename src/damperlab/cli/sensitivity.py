@@ -22,19 +22,21 @@ def register(subparsers) -> None:
     """Add the ``sensitivity`` command."""
     parser = subparsers.add_parser(
         "sensitivity", help="vibration contributors: the paper's one-at-a-time study, Morris or Sobol",
-        description=__doc__.splitlines()[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        description="Vibration contributors of the damper: the paper's one-at-a-time study (Table 4, eqs. 20-21), "
+                    "Morris screening or Sobol indices of band rms acceleration. Finished runs are kept in the "
+                    "store, so the same command again resumes.")
     parser.add_argument("--study", metavar="FILE", help="TOML study definition (default: the paper's Table 4 study)")
     parser.add_argument("--method", choices=("oat", "morris", "sobol"), default="oat",
-                        help="one-at-a-time (paper), Morris screening or Sobol indices of band rms")
+                        help="one-at-a-time (paper, default), Morris screening or Sobol indices of band rms")
     parser.add_argument("--range", default="both", metavar="low|high|both",
-                        help="one-at-a-time range(s) to run: a range name of the study or both (all)")
+                        help="one-at-a-time range to run: a range name of the study, or both (default: all)")
     parser.add_argument("--psd-scale", choices=("log", "linear"),
                         help="A of eqs. 20-21: log10 or linear PSD (default: the study's, log)")
     parser.add_argument("--scheduler", metavar="ADDRESS",
                         help="Dask scheduler (tcp://host:port), local:N for a local Dask cluster, or serial; "
                              "default: local processes")
     parser.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: all cores)")
-    parser.add_argument("--out", metavar="DIR", default="sensitivity", help="output folder")
+    parser.add_argument("--out", metavar="DIR", default="sensitivity", help="output folder (default: sensitivity)")
     parser.add_argument("--store", metavar="DIR", help="run store for resuming (default: OUT/runs)")
     parser.add_argument("--retry-failed", action="store_true", help="run again runs that failed before")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG/SVG figures")
@@ -53,10 +55,11 @@ def run(args: argparse.Namespace) -> int:
     elif args.method != "oat" and args.range != "both":
         raise InputError(f"--range {args.range} applies to --method oat only")
     params = parameters_from_args(args)
+    executor = make_executor(args.scheduler, args.workers)  # checks --scheduler/--workers before writing
     out = output_dir(args.out)
     store = Path(args.store) if args.store else out / "runs"
     options = dict(progress=not args.no_progress, retry_failed=args.retry_failed)
-    with make_executor(args.scheduler, args.workers) as executor:
+    with executor:
         print(f"damperlab sensitivity: {args.method} study {definition.name!r} on {executor.description}, "
               f"store {store}", file=sys.stderr)
         if args.method == "oat":

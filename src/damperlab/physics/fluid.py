@@ -69,7 +69,9 @@ def solve_volume_pressure(volume, oil_term, gas_term, p0, bulk_modulus):
     ratio = volume / oil_term
     p_oil = p0 - bulk_modulus * math.log(ratio) if ratio > 0.0 else -1.0
     if p_oil > p_gas:
-        p = p_oil  # oil-dominated: Newton in p from a lower bound
+        # oil-dominated: Newton in p from the lower bound p_oil, where the oil term equals the
+        # volume, so the first step needs no exponential
+        p = p_oil + (gas_term / p_oil) / (volume / bulk_modulus + gas_term / (p_oil * p_oil))
         for _ in range(100):
             e = oil_term * math.exp(-(p - p0) / bulk_modulus)
             h = e + gas_term / p - volume

@@ -152,19 +152,39 @@ class Band:
 
 
 def band(low: float, high: float) -> Band:
-    """A band named after its edges, e.g. ``"70-150 Hz"``."""
+    """A band named after its edges, e.g. ``"70-150 Hz"``.
+
+    Parameters
+    ----------
+    low, high : float
+        Band edges [Hz].
+    """
     return Band(f"{float(low):g}-{float(high):g} Hz", low, high)
 
 
 def third_octave(f_min: float = 25.0, f_max: float = 500.0) -> tuple[Band, ...]:
-    """One-third-octave bands (IEC 61260-1) with nominal centres in [f_min, f_max] [Hz]."""
+    """One-third-octave bands (IEC 61260-1) with nominal centres in [f_min, f_max].
+
+    Parameters
+    ----------
+    f_min, f_max : float
+        Range of nominal centre frequencies [Hz]; default 25–500 Hz (bins of the paper's
+        Welch preset are 3.9 Hz wide, narrower bands would hold less than one bin).
+    """
     bands = third_octave_bands(f_min, f_max)
     return tuple(Band(f"{nominal:g} Hz 1/3-oct", lo, hi)
                  for nominal, lo, hi in zip(bands.nominal, bands.lower, bands.upper))
 
 
 def parse_bands(spec: Any) -> tuple[Band, ...]:
-    """Bands from ``"default"``, ``"third-octave"`` or a list of ``[low, high]`` pairs [Hz]."""
+    """Bands from a study file's ``bands`` entry.
+
+    Parameters
+    ----------
+    spec : str or list
+        ``"default"`` (:data:`DEFAULT_BANDS`), ``"third-octave"`` (:func:`third_octave`) or a
+        list of ``[low, high]`` pairs [Hz].
+    """
     if isinstance(spec, str):
         if spec == "default":
             return DEFAULT_BANDS

@@ -300,7 +300,18 @@ class GlobalResult:
         return str(self.dataset.attrs["method"])
 
     def ranking(self, band: str) -> list[dict[str, Any]]:
-        """Factors (or groups) of ``band`` sorted by μ* (Morris) or ST (Sobol), largest first."""
+        """Factors (or groups) of a band sorted by μ* (Morris) or ST (Sobol), largest first.
+
+        Parameters
+        ----------
+        band : str
+            A band name, e.g. ``"0-30 Hz"``.
+
+        Returns
+        -------
+        list of dict
+            ``factor``, ``label`` and the indices of the method.
+        """
         ds = self.dataset
         key = "mu_star" if self.method == "morris" else "ST"
         names = [n for n in ("mu", "mu_star", "sigma", "mu_star_conf", "S1", "S1_conf", "ST", "ST_conf") if n in ds]
@@ -309,7 +320,18 @@ class GlobalResult:
         return sorted(rows, key=lambda r: -np.nan_to_num(r[key], nan=-np.inf))
 
     def save(self, out_dir: str | Path) -> dict[str, Path]:
-        """Write ``global_<method>.nc``, ``sensitivity.json`` and the indices and samples as CSV."""
+        """Write ``global_<method>.nc``, ``sensitivity.json`` and the indices and samples as CSV.
+
+        Parameters
+        ----------
+        out_dir : str or Path
+            Output folder (created if missing).
+
+        Returns
+        -------
+        dict of str → Path
+            The files written, by kind.
+        """
         out = Path(out_dir)
         ds, method = self.dataset, self.method
         paths = {"netcdf": write_netcdf(out / f"global_{method}.nc", ds)}

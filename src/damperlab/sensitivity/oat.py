@@ -264,6 +264,13 @@ class OATResult:
     def ranking(self, range_name: str, band: str) -> list[dict[str, Any]]:
         """Factors of a range in one band, sorted by |band weight|, largest first.
 
+        Parameters
+        ----------
+        range_name : str
+            A range of the study, e.g. ``"low"``.
+        band : str
+            A band name, e.g. ``"0-30 Hz"``.
+
         Returns
         -------
         list of dict
@@ -285,7 +292,7 @@ class OATResult:
         return sorted(rows, key=lambda r: -np.nan_to_num(abs(r["weight"]), nan=-1.0))
 
     def summary(self, top: int = 3) -> str:
-        """Text summary: run counts, then the top contributors per range and band."""
+        """Text summary: run counts, then the ``top`` contributors per range and band."""
         ds = self.dataset
         lines = [f"one-at-a-time study {ds.attrs['study_name']!r} on the {self.psd_label}: "
                  f"{ds.attrs['n_runs']} runs ({ds.attrs['n_computed']} computed, {ds.attrs['n_reused']} reused, "
@@ -304,6 +311,16 @@ class OATResult:
         CSV files: ``oat_band_weights.csv`` (range, band, rank, factor, weight, share, band
         rms at min/nominal/max), ``oat_weights_<range>.csv`` (w per bin, one column per
         factor) and ``oat_band_rms.csv`` (factor, level, band rms per band).
+
+        Parameters
+        ----------
+        out_dir : str or Path
+            Output folder (created if missing).
+
+        Returns
+        -------
+        dict of str → Path
+            The files written, by kind.
         """
         out = Path(out_dir)
         ds = self.dataset

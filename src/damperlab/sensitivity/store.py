@@ -124,7 +124,24 @@ class StudyStore:
         return arrays, meta
 
     def record_failure(self, key: str, meta: Mapping[str, Any], error: str, traceback: str | None = None) -> Path:
-        """Persist a failed run with its description, error text and traceback."""
+        """Persist a failed run with its description, error text and traceback.
+
+        Parameters
+        ----------
+        key : str
+            Run key.
+        meta : mapping
+            JSON-serialisable description (label, parameter changes).
+        error : str
+            ``"ExceptionType: message"``.
+        traceback : str, optional
+            Formatted traceback from where the run executed.
+
+        Returns
+        -------
+        Path
+            The failure record.
+        """
         path = self._failures / f"{key}.json"
         record = {"key": key, **dict(meta), "error": error, "traceback": traceback}
         return write_text(path, json.dumps(record, indent=2, default=json_default) + "\n")

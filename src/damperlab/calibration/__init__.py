@@ -1,0 +1,25 @@
+"""Calibration of the model to a measured rod-acceleration spectrum (the paper's section 3).
+
+The pipeline: :class:`CalibrationProblem` (measurement replayed through the model, eq. 19
+residual over a band, free parameters with bounds and transforms) → an optimiser
+(:mod:`~damperlab.calibration.optimisers`: ``lm``, ``gd``, ``nm`` or ``compare``) →
+:mod:`~damperlab.calibration.uncertainty` at the optimum → :class:`CalibrationResult`
+(calibrated TOML, ``calibration.json``, signals; reloadable). One call does it all::
+
+    from damperlab.calibration import calibrate
+    result = calibrate("test.csv", free=["damper.topmount.damping", "rig.servo_valve.damping_ratio"])
+    print(result.summary())
+    result.save("calibration")
+"""
+
+from .calibrate import calibrate
+from .evaluation import Evaluator, ModelPool
+from .free import TABLE3, FreeParameter, free_parameters
+from .optimisers import METHODS, MethodRun, compare, comparison_table, run_method, start_points
+from .problem import CalibrationProblem, pearson
+from .result import CalibrationResult
+from .uncertainty import Uncertainty, parameter_uncertainty
+
+__all__ = ["METHODS", "TABLE3", "CalibrationProblem", "CalibrationResult", "Evaluator", "FreeParameter", "MethodRun",
+           "ModelPool", "Uncertainty", "calibrate", "compare", "comparison_table", "free_parameters",
+           "parameter_uncertainty", "pearson", "run_method", "start_points"]

@@ -1,0 +1,160 @@
+"""``calibrate``: fit free parameters to a measured rod-acceleration spectrum (paper section 3)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections.abc import Mapping
+
+import numpy as np
+
+from ..errors import InputError, SimulationError
+from ..measurement import Measurement, read_measurement
+from ..parameters import Parameters
+from .evaluation import Evaluator, ModelPool
+from .optimisers import METHODS, MethodRun, compare, run_method, start_points
+from .problem import CalibrationProblem, pearson
+from .result import CalibrationResult
+from .uncertainty import MIN_EFFECT, parameter_uncertainty
+
+
+def calibrate(measurement, parameters: Parameters | None = None, free=None, method: str = "lm",
+              band=(0.0, 500.0), *, start: Mapping[str, float] | None = None, multistart: int = 1, seed: int = 0,
+              discard: float = 0.5, fade_in: float = 0.1, welch: Mapping | None = None, drive_channel: str | None = None,
+              workers: int | None = None, max_iterations: int | None = None, xtol: float = 1e-4,
+              ftol: float = 1e-3, gtol: float = 1e-8, fd_step: float = 1e-3, substeps: int = 4,
+              newton_tol: float = 1e-7, level: float = 0.95, min_effect: float = MIN_EFFECT,
+              progress=None) -> CalibrationResult:
+    """Adjust free parameters so that the model's rod-acceleration PSD matches the measured one.
+
+    The measured displacement is replayed through the model; the residual is eq. 19, log10 of
+    the measured minus log10 of the model PSD over ``band``, and the cost its sum of squares.
+
+    Parameters
+    ----------
+    measurement : Measurement or path-like
+        The test (a file is read by :func:`damperlab.measurement.read_measurement`).
+    parameters : Parameters, optional
+        A-priori parameter set; its free values are the start. Default: the paper's.
+    free : sequence, optional
+        Free parameters: :class:`FreeParameter`, ``"path"`` (Table 3 bounds), ``"path:lo:hi[:log]"``
+        or ``(path, lo, hi[, transform])``. Default: the four of Table 3 (c_TM, servo-valve
+        discharge coefficient and damping ratio, actuator leakage area in log10).
+    method : {"lm", "gd", "nm", "compare"}
+        Second-order, first-order or derivative-free (:mod:`damperlab.calibration.optimisers`),
+        or all three: the estimate is then the one of lowest cost.
+    band : tuple of float
+        Band of the residual [Hz] (0 Hz bin excluded).
+    start : mapping, optional
+        Start values {path: value} replacing those of ``parameters``.
+    multistart : int
+        Number of starts: ``start`` and a seeded Latin hypercube inside the bounds; the best wins.
+    seed : int
+        Seed of the multi-start sample.
+    discard : float
+        Initial time left out of the spectra [s] (the replay's start transient).
+    fade_in : float
+        Time over which the replayed displacement is faded in from rest [s], ≤ ``discard``.
+    welch : mapping, optional
+        Overrides of the Welch settings (``nperseg``, ``window``, ``overlap``, ``detrend``).
+    drive_channel : str, optional
+        Channel replayed (default ``command_displacement``, else ``tube_displacement``).
+    workers : int, optional
+        Processes for the finite-difference Jacobian (default min(2, cores)).
+    max_iterations : int, optional
+        Iteration limit of each method (default per method, see ``MAX_ITERATIONS``).
+    xtol, ftol, gtol : float
+        Stopping tolerances (step in unit coordinates, relative cost decrease, gradient).
+    fd_step : float
+        Forward-difference step, as a fraction of each parameter's (transformed) range.
+    substeps, newton_tol : float
+        Solver settings of every model run.
+    level : float
+        Confidence level of the intervals.
+    min_effect : float
+        Whole-range effect on the log10 PSD [rms] below which a parameter is flagged.
+    progress : callable, optional
+        ``progress(method, evaluations, best_cost)`` after each model run or batch.
+
+    Returns
+    -------
+    CalibrationResult
+
+    Raises
+    ------
+    InputError
+        For a bad file, free-parameter specification, band, start or method.
+    SimulationError
+        If the model fails at the start, or where a Jacobian is needed.
+
+    Notes
+    -----
+    The Jacobian (also used for the intervals) is by forward differences, one model run per
+    free parameter, run in parallel (:mod:`damperlab.calibration.evaluation`). After the
+    optimiser, two more runs give the time series at the start and at the estimate; for
+    ``nm`` (which uses no Jacobian) n + 1 more runs give the Jacobian at the estimate.
+    """
+    if method not in (*METHODS, "compare"):
+        raise InputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)} or compare")
+    if not isinstance(measurement, Measurement):
+        measurement = read_measurement(measurement)
+    problem = CalibrationProblem(measurement, parameters, free, band=band, discard=discard, fade_in=fade_in,
+                                 welch=welch,
+                                 drive_channel=drive_channel, substeps=substeps, newton_tol=newton_tol)
+    start_values = problem.start_values(start)
+    starts = start_points(problem, start_values, multistart, seed)
+    options = dict(max_iterations=max_iterations, xtol=xtol, ftol=ftol, gtol=gtol, fd_step=fd_step,
+                   progress=progress)
+    with ModelPool(problem, workers) as pool:
+        runs = compare(problem, pool, starts, **options) if method == "compare" else \
+            [run_method(problem, pool, method, starts, **options)]
+        best = min(runs, key=lambda run: run.cost)
+        jacobian = best.jacobian
+        if jacobian is None:
+            jacobian = Evaluator(problem, pool, fd_step=fd_step).jacobian(best.u)
+        outcomes = pool.map([problem.updates(starts[0]), problem.updates(best.u)], full=True)
+    for label, (output, error) in zip(("start", "estimate"), outcomes):
+        if output is None:
+            raise SimulationError(f"model run at the {label} failed: {error}")
+    (start_log, start_signal), (final_log, final_signal) = (outcome[0] for outcome in outcomes)
+    residual = problem.residual_of(final_log)
+    uncertainty = parameter_uncertainty(jacobian, residual, problem.free, best.u, level=level, min_effect=min_effect)
+    calibrated = problem.parameters_at(best.u, source=f"calibrated ({best.method}) to "
+                                                      f"{measurement.metadata.get('source', 'a measurement')}")
+    calibrated = dataclasses.replace(calibrated, name=f"{problem.parameters.name}-calibrated")
+    start_residual = problem.residual_of(start_log)
+    fit = {"cost_start": float(start_residual @ start_residual), "cost": float(residual @ residual),
+           "rms_residual": float(np.sqrt(np.mean(residual ** 2))),
+           "pearson_start": pearson(problem.measured_log_psd, start_log),
+           "pearson": pearson(problem.measured_log_psd, final_log)}
+    n = problem.n_samples
+    return CalibrationResult(
+        problem=problem.describe(), free=problem.free, method=best.method, start=problem.values(starts[0]),
+        estimate=best.values, parameters=calibrated, uncertainty=uncertainty, fit=fit,
+        runs=[run.summary() for run in runs], histories={run.method: _history(run, problem) for run in runs},
+        evaluations={run.method: [dataclasses.asdict(e) for e in run.log] for run in runs},
+        starts={run.method: run.starts for run in runs}, frequencies=problem.frequencies,
+        spectra={"measured": problem.measured_psd, "start": 10.0 ** start_log, "estimate": 10.0 ** final_log},
+        time=np.arange(n) / problem.rate,
+        signals={"measured": np.asarray(problem.measurement["rod_acceleration"][:n]), "start": start_signal,
+                 "estimate": final_signal},
+        synthetic=bool(measurement.synthetic), truth=_truth(measurement))
+
+
+def _history(run: MethodRun, problem: CalibrationProblem) -> list[dict]:
+    return [{"index": it.index, "values": dict(zip(problem.paths, it.values)), "cost": it.cost,
+             "evaluations": it.evaluations, "elapsed": it.elapsed} for it in run.history]
+
+
+def _truth(measurement: Measurement) -> dict | None:
+    """True values recorded by the virtual rig, if any."""
+    truth = measurement.metadata.get("truth")
+    if isinstance(truth, str):
+        try:
+            truth = json.loads(truth)
+        except ValueError:
+            return None
+    return {str(k): float(v) for k, v in truth.items()} if isinstance(truth, Mapping) else None
+
+
+__all__ = ["calibrate"]

@@ -1,0 +1,349 @@
+"""Optimisers of the calibration: second-order, first-order and derivative-free, and their comparison.
+
+All three work on the unit coordinates u in [0, 1] of the free parameters (the bounds) and the
+cost S(u) = Σ ε² of eq. 19:
+
+``lm``
+    Second order: SciPy's ``least_squares(method="trf")``, a bounded trust-region
+    Levenberg–Marquardt-type (Gauss–Newton) method on the residual vector ε; the Jacobian by
+    parallel forward differences (:mod:`damperlab.calibration.evaluation`). One iteration is
+    one accepted step: a trial run plus a Jacobian (n more runs), plus a run per rejected trial.
+``gd``
+    First order: projected gradient descent on S with the gradient 2Jᵀε from the same
+    Jacobian and an Armijo backtracking line search (step halved until the decrease is at
+    least 1e-4 of the predicted one; the trial step doubles after each accepted iteration).
+``nm``
+    Derivative-free: SciPy's Nelder–Mead with bounds, from a simplex of steps 0.1 (a tenth
+    of each range) around the start; one run per cost evaluation, one at a time.
+
+Stopping (the paper: an iteration limit, or parameters that no longer change): ``xtol`` on
+the step in unit coordinates, ``ftol`` on the relative decrease of S. With m residuals, a
+Gauss–Newton step that lowers S by a fraction ``ftol`` moves the parameters by about
+√(ftol·m) standard errors, so the default ftol = 1e-3 (m ≈ 128 bins) stops once steps are
+below ~0.4 standard error. Every iteration (parameters, cost) and every model run is recorded.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import OptimizeResult, least_squares, minimize
+
+from ..errors import InputError, SimulationError
+from .evaluation import Evaluation, Evaluator, ModelPool
+from .problem import CalibrationProblem, pearson
+
+METHODS = {
+    "lm": "second-order (bounded Levenberg-Marquardt / trust-region reflective, scipy least_squares 'trf')",
+    "gd": "first-order (projected gradient descent with Armijo line search)",
+    "nm": "derivative-free (Nelder-Mead with bounds)",
+}
+MAX_ITERATIONS = {"lm": 30, "gd": 60, "nm": 300}  # defaults, as each method counts iterations
+
+
+@dataclass(frozen=True)
+class Iteration:
+    """One iterate of an optimiser.
+
+    Attributes
+    ----------
+    index : int
+        0 for the start.
+    values : tuple of float
+        Free values [units].
+    cost : float
+        Σ ε² [-].
+    evaluations : int
+        Model runs so far.
+    elapsed : float
+        Wall time so far [s].
+    """
+
+    index: int
+    values: tuple
+    cost: float
+    evaluations: int
+    elapsed: float
+
+
+@dataclass
+class MethodRun:
+    """The outcome of one optimiser (the best of its starts).
+
+    Attributes
+    ----------
+    method : str
+        ``"lm"``, ``"gd"`` or ``"nm"``.
+    u : ndarray
+        Unit coordinates of the estimate.
+    values : ndarray
+        Estimate [units].
+    cost : float
+        Σ ε² at the estimate [-].
+    pearson : float
+        Pearson correlation of measured and model log-PSDs at the estimate [-].
+    iterations : int
+        Iterations of the best start.
+    evaluations : int
+        Model runs of all starts (finite-difference columns included).
+    wall_time : float
+        Wall time of all starts [s].
+    status : str
+        Why the best start stopped.
+    history : list of Iteration
+        Iterates of the best start.
+    log : list of Evaluation
+        Every model run of the best start.
+    starts : list of dict
+        Per start: start and final values, cost, iterations, evaluations.
+    jacobian : ndarray or None
+        ∂ε/∂u at the estimate, when the method computed it.
+    """
+
+    method: str
+    u: np.ndarray
+    values: np.ndarray
+    cost: float
+    pearson: float
+    iterations: int
+    evaluations: int
+    wall_time: float
+    status: str
+    history: list = field(default_factory=list)
+    log: list = field(default_factory=list)
+    starts: list = field(default_factory=list)
+    jacobian: np.ndarray | None = None
+
+    def summary(self) -> dict:
+        """The row of the comparison table."""
+        return {"method": self.method, "description": METHODS[self.method], "iterations": self.iterations,
+                "evaluations": self.evaluations, "cost": self.cost, "pearson": self.pearson,
+                "wall_time": self.wall_time, "status": self.status, "starts": len(self.starts)}
+
+
+class _Recorder:
+    """Iteration history of one start, with the evaluator's counts."""
+
+    def __init__(self, evaluator: Evaluator):
+        self.evaluator = evaluator
+        self.history: list[Iteration] = []
+
+    def __call__(self, u) -> None:
+        ev = self.evaluator
+        self.history.append(Iteration(len(self.history), tuple(ev.problem.values(u).tolist()), ev.cost(u),
+                                      ev.evaluations, ev.elapsed))
+
+
+def _lm(evaluator: Evaluator, u0, *, max_iterations, xtol, ftol, gtol):
+    record = _Recorder(evaluator)
+
+    def jac(u):
+        J = evaluator.jacobian(u)
+        record(u)
+        return J
+
+    result = least_squares(evaluator.residual, u0, jac=jac, bounds=(0.0, 1.0), method="trf", x_scale=1.0,
+                           xtol=xtol, ftol=ftol, gtol=gtol, max_nfev=max_iterations + 1)
+    status = result.message if result.status != 0 else f"iteration limit ({max_iterations} trial steps)"
+    return result.x, status, record.history
+
+
+def _gd(evaluator: Evaluator, u0, *, max_iterations, xtol, ftol, gtol, initial_step=0.1, armijo=1e-4):
+    record = _Recorder(evaluator)
+    u = np.asarray(u0, dtype=float)
+    cost = evaluator.cost(u)
+    if not np.isfinite(cost):
+        raise SimulationError(f"the model fails at the start {evaluator.problem.updates(u)}")
+    gradient = 2.0 * evaluator.jacobian(u).T @ evaluator.residual(u)
+    record(u)
+    alpha = initial_step / max(np.linalg.norm(gradient), 1e-300)
+    status = f"iteration limit ({max_iterations} iterations)"
+    for _ in range(max_iterations):
+        if np.linalg.norm(np.clip(u - gradient, 0.0, 1.0) - u) < gtol:
+            status = "projected gradient below gtol"
+            break
+        for _halving in range(40):
+            trial = np.clip(u - alpha * gradient, 0.0, 1.0)
+            step = trial - u
+            trial_cost = evaluator.cost(trial)
+            if trial_cost <= cost + armijo * (gradient @ step):
+                break
+            alpha *= 0.5
+        else:
+            status = "line search found no decrease"
+            break
+        decrease = cost - trial_cost
+        u, cost = trial, trial_cost
+        gradient = 2.0 * evaluator.jacobian(u).T @ evaluator.residual(u)
+        record(u)
+        if np.linalg.norm(step) < xtol * (xtol + np.linalg.norm(u)):
+            status = "step below xtol"
+            break
+        if decrease < ftol * cost:
+            status = "relative cost decrease below ftol"
+            break
+        alpha *= 2.0
+    return u, status, record.history
+
+
+def _nm(evaluator: Evaluator, u0, *, max_iterations, xtol, ftol, gtol, simplex_step=0.1):
+    record = _Recorder(evaluator)
+    u0 = np.asarray(u0, dtype=float)
+    start_cost = evaluator.cost(u0)
+    if not np.isfinite(start_cost):
+        raise SimulationError(f"the model fails at the start {evaluator.problem.updates(u0)}")
+    record(u0)
+    steps = np.where(u0 + simplex_step <= 1.0, simplex_step, -simplex_step)
+    simplex = np.vstack([u0, u0 + np.diag(steps)])
+    result: OptimizeResult = minimize(
+        evaluator.cost, u0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * len(u0), callback=record,
+        options={"maxiter": max_iterations, "initial_simplex": simplex, "xatol": 10 * xtol,
+                 "fatol": ftol * start_cost})
+    return np.clip(result.x, 0.0, 1.0), str(result.message), record.history
+
+
+_RUNNERS = {"lm": _lm, "gd": _gd, "nm": _nm}
+
+
+def start_points(problem: CalibrationProblem, start_values, multistart: int = 1, seed: int = 0) -> np.ndarray:
+    """Starting points in unit coordinates: the given start, then a Latin hypercube in the bounds.
+
+    Parameters
+    ----------
+    problem : CalibrationProblem
+        The problem.
+    start_values : array_like
+        First start [units].
+    multistart : int
+        Number of starts (≥ 1); starts 2… are a seeded Latin hypercube sample of the unit box
+        (one point per stratum of each parameter's range, strata permuted at random).
+    seed : int
+        Seed of the sample.
+
+    Returns
+    -------
+    ndarray
+        Shape (multistart, number of free parameters).
+    """
+    if isinstance(multistart, bool) or not isinstance(multistart, (int, np.integer)) or multistart < 1:
+        raise InputError(f"multistart must be a positive integer, got {multistart!r}")
+    first = problem.to_unit(start_values)
+    extra = int(multistart) - 1
+    if extra == 0:
+        return first[None, :]
+    rng = np.random.default_rng(seed)
+    strata = np.column_stack([rng.permutation(extra) for _ in first])
+    return np.vstack([first, (strata + rng.uniform(size=strata.shape)) / extra])
+
+
+def run_method(problem: CalibrationProblem, pool: ModelPool, method: str, starts, *, max_iterations=None,
+               xtol: float = 1e-4, ftol: float = 1e-3, gtol: float = 1e-8, fd_step: float = 1e-3,
+               progress=None) -> MethodRun:
+    """Run one optimiser from each start; the best (lowest cost) start gives the result.
+
+    Parameters
+    ----------
+    problem : CalibrationProblem
+        The problem.
+    pool : ModelPool
+        Worker processes for the Jacobians.
+    method : {"lm", "gd", "nm"}
+        The optimiser (see the module notes).
+    starts : array_like
+        Starting points in unit coordinates, one per row (:func:`start_points`).
+    max_iterations : int, optional
+        Iteration limit (default :data:`MAX_ITERATIONS` of the method). For ``lm`` it counts
+        trial steps, accepted or rejected.
+    xtol, ftol, gtol : float
+        Tolerances on the step [unit coordinates], the relative cost decrease [-] and the
+        (projected) gradient.
+    fd_step : float
+        Finite-difference step [unit coordinates].
+    progress : callable, optional
+        ``progress(method, evaluations, best_cost)`` after each model run or batch.
+
+    Returns
+    -------
+    MethodRun
+    """
+    if method not in _RUNNERS:
+        raise InputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)} (or compare)")
+    limit = int(max_iterations if max_iterations is not None else MAX_ITERATIONS[method])
+    if limit < 1:
+        raise InputError(f"max_iterations must be at least 1, got {max_iterations!r}")
+    start_time = time.perf_counter()
+    runs, total = [], 0
+    for u0 in np.atleast_2d(np.asarray(starts, dtype=float)):
+        done = total
+
+        def report(count, best, done=done):
+            if progress is not None:
+                progress(method, done + count, best)
+
+        evaluator = Evaluator(problem, pool, fd_step=fd_step, progress=report)
+        u, status, history = _RUNNERS[method](evaluator, u0, max_iterations=limit, xtol=xtol, ftol=ftol,
+                                              gtol=gtol)
+        total += evaluator.evaluations
+        runs.append((evaluator.cost(u), u, status, history, evaluator, u0))
+    cost, u, status, history, evaluator, _ = min(runs, key=lambda run: run[0])
+    starts_summary = [{"start": problem.values(u0).tolist(), "final": problem.values(uf).tolist(), "cost": c,
+                       "iterations": len(h) - 1, "evaluations": ev.evaluations}
+                      for c, uf, _, h, ev, u0 in runs]
+    jacobian = evaluator.cached_jacobian(u)
+    model = problem.measured_log_psd - evaluator.residual(u)
+    return MethodRun(method, np.asarray(u, dtype=float), problem.values(u), float(cost),
+                     pearson(problem.measured_log_psd, model), len(history) - 1, total,
+                     time.perf_counter() - start_time, status, history, list(evaluator.log), starts_summary, jacobian)
+
+
+def compare(problem: CalibrationProblem, pool: ModelPool, starts, methods=tuple(METHODS), **options) -> list[MethodRun]:
+    """Run each method from the same starts (the paper's comparison of algorithms).
+
+    Parameters
+    ----------
+    problem : CalibrationProblem
+        The problem.
+    pool : ModelPool
+        Worker processes, shared by the methods (each method counts its own model runs and
+        time; nothing is shared between them but the processes).
+    starts : array_like
+        Starting points in unit coordinates.
+    methods : sequence of str
+        Methods to run, default all three.
+    **options
+        Passed to :func:`run_method`; ``max_iterations`` applies to every method.
+
+    Returns
+    -------
+    list of MethodRun
+        In the order of ``methods``; :func:`comparison_table` prints them.
+    """
+    return [run_method(problem, pool, method, starts, **options) for method in methods]
+
+
+def comparison_table(runs) -> str:
+    """The paper-style comparison of methods as fixed-width text.
+
+    Parameters
+    ----------
+    runs : sequence of MethodRun or of dict
+        Method runs, or their :meth:`MethodRun.summary` rows.
+
+    Returns
+    -------
+    str
+        Columns: method, iterations, model runs, final cost Σε², Pearson r of the log-PSDs,
+        wall time [s].
+    """
+    lines = [f"{'method':<8}{'iterations':>11}{'model runs':>12}{'cost':>12}{'Pearson r':>11}{'wall [s]':>10}"]
+    for run in runs:
+        row = run.summary() if isinstance(run, MethodRun) else run
+        lines.append(f"{row['method']:<8}{row['iterations']:>11d}{row['evaluations']:>12d}{row['cost']:>12.4g}"
+                     f"{row['pearson']:>11.5f}{row['wall_time']:>10.1f}")
+    return "\n".join(lines)
+
+
+__all__ = ["METHODS", "MAX_ITERATIONS", "Evaluation", "Iteration", "MethodRun", "compare", "comparison_table",
+           "run_method", "start_points"]

@@ -1,0 +1,196 @@
+"""CalibrationResult: the estimate, its uncertainty, the fit, the method table, and files on disk.
+
+``result.save(folder)`` writes
+
+- ``calibrated.toml``: the calibrated parameter set (:func:`damperlab.save_parameters`), loadable
+  by every command with ``--params``;
+- ``calibration.json``: the problem, values with intervals and flags, correlation matrix, fit
+  quality, method table, iteration histories, every model run, and the spectra;
+- ``calibration_signals.nc``: rod acceleration measured and modelled (start and estimate).
+
+:meth:`CalibrationResult.load` reads the folder back, so figures can be redrawn without
+re-running the calibration.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..parameters import Parameters, load_parameters, save_parameters
+from .free import FreeParameter
+from .optimisers import comparison_table
+from .uncertainty import Uncertainty
+
+FILES = {"parameters": "calibrated.toml", "json": "calibration.json", "signals": "calibration_signals.nc"}
+SERIES = ("measured", "start", "estimate")  # keys of spectra and signals
+
+
+@dataclass
+class CalibrationResult:
+    """Outcome of :func:`damperlab.calibration.calibrate`.
+
+    Attributes
+    ----------
+    problem : dict
+        Settings of the problem (measurement, band, Welch, solver, free parameters).
+    free : tuple of FreeParameter
+        The free parameters.
+    method : str
+        Method of the estimate (for ``compare``: the one with the lowest cost).
+    start, estimate : ndarray
+        Free values at the start and the estimate [units].
+    parameters : Parameters
+        The calibrated set (the a-priori set with the estimate).
+    uncertainty : Uncertainty
+        Standard errors, intervals, correlation, identifiability.
+    fit : dict
+        ``cost_start``, ``cost`` (Σε²), ``rms_residual`` [log10], ``pearson_start``, ``pearson``.
+    runs : list of dict
+        The method table: one row per method run (iterations, evaluations, cost, Pearson r,
+        wall time [s], status).
+    histories : dict of str → list of dict
+        Per method: iterations with ``index``, ``values`` ({path: value}), ``cost``,
+        ``evaluations``, ``elapsed`` [s].
+    evaluations : dict of str → list of dict
+        Per method: every model run (``values``, ``cost``, ``purpose``, ``elapsed``, ``error``).
+    starts : dict of str → list of dict
+        Per method: start and final values, cost, iterations and evaluations of each start.
+    frequencies : ndarray
+        Band bins [Hz].
+    spectra : dict of str → ndarray
+        PSD [(m/s^2)^2/Hz] ``measured``, at the ``start`` and at the ``estimate``.
+    time : ndarray
+        Sample times of the record [s].
+    signals : dict of str → ndarray
+        Rod acceleration [m/s^2] ``measured``, at the ``start`` and at the ``estimate``.
+    synthetic : bool
+        Whether the measurement was made by the virtual rig.
+    truth : dict or None
+        True values {path: value} of a synthetic measurement.
+    """
+
+    problem: dict
+    free: tuple
+    method: str
+    start: np.ndarray
+    estimate: np.ndarray
+    parameters: Parameters
+    uncertainty: Uncertainty
+    fit: dict
+    runs: list
+    histories: dict
+    evaluations: dict
+    starts: dict
+    frequencies: np.ndarray
+    spectra: dict
+    time: np.ndarray
+    signals: dict
+    synthetic: bool = False
+    truth: dict | None = None
+
+    @property
+    def paths(self) -> list[str]:
+        """Dotted paths of the free parameters."""
+        return [f.path for f in self.free]
+
+    @property
+    def values(self) -> dict[str, float]:
+        """The estimate as {path: value [unit]}."""
+        return dict(zip(self.paths, self.estimate.tolist()))
+
+    @property
+    def identifiable(self) -> dict[str, bool]:
+        """{path: whether the data identify it} (see :mod:`damperlab.calibration.uncertainty`)."""
+        return dict(zip(self.paths, self.uncertainty.identifiable.tolist()))
+
+    def summary(self) -> str:
+        """Estimates with intervals and flags, the fit and the method table, as text."""
+        u = self.uncertainty
+        lines = [f"calibration ({'synthetic' if self.synthetic else 'measured'} data, method {self.method}): "
+                 f"cost {self.fit['cost_start']:.4g} -> {self.fit['cost']:.4g}, Pearson r of log-PSDs "
+                 f"{self.fit['pearson_start']:.4f} -> {self.fit['pearson']:.4f}"]
+        for i, f in enumerate(self.free):
+            truth = "" if not self.truth or f.path not in self.truth else f"  (truth {self.truth[f.path]:.5g})"
+            flag = "" if u.identifiable[i] else "  NOT IDENTIFIABLE: " + "; ".join(u.reasons[i])
+            lines.append(f"  {f.path} = {self.estimate[i]:.5g} [{f.unit}], {u.level:.0%} interval "
+                         f"[{u.lower[i]:.4g}, {u.upper[i]:.4g}]{truth}{flag}")
+        lines.append(comparison_table(self.runs))
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict:
+        """Everything of ``calibration.json``."""
+        unc = self.uncertainty.to_dict()
+        for i, path in enumerate(self.paths):
+            entry = unc["parameters"][path]
+            entry.update(start=float(self.start[i]), unit=self.free[i].unit)
+            if self.truth and path in self.truth:
+                truth = float(self.truth[path])
+                entry["truth"] = truth
+                entry["truth_inside_interval"] = bool(self.uncertainty.lower[i] <= truth <= self.uncertainty.upper[i])
+        return {"problem": self.problem, "method": self.method, "synthetic": self.synthetic, "truth": self.truth,
+                "values": self.values, "uncertainty": unc, "fit": self.fit, "methods": self.runs,
+                "histories": self.histories, "starts": self.starts, "evaluations": self.evaluations,
+                "spectra": {"frequency": self.frequencies.tolist(), "unit": "(m/s^2)^2/Hz",
+                            **{k: self.spectra[k].tolist() for k in SERIES}},
+                "files": dict(FILES)}
+
+    def save(self, directory) -> dict[str, Path]:
+        """Write the three files of the module notes into ``directory``; their paths by kind."""
+        import xarray as xr
+
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        paths = {kind: directory / name for kind, name in FILES.items()}
+        save_parameters(self.parameters, paths["parameters"])
+        tmp = paths["json"].with_name(paths["json"].name + ".tmp")
+        tmp.write_text(json.dumps(self.to_dict(), indent=1, default=float) + "\n")
+        tmp.replace(paths["json"])
+        data = {f"rod_acceleration_{k}": ("time", self.signals[k], {"units": "m/s^2"}) for k in SERIES}
+        dataset = xr.Dataset(data, coords={"time": ("time", self.time, {"units": "s"})},
+                             attrs={"synthetic": int(self.synthetic), "method": self.method})
+        tmp = paths["signals"].with_name(paths["signals"].name + ".tmp")
+        dataset.to_netcdf(tmp, engine="h5netcdf")
+        tmp.replace(paths["signals"])
+        return paths
+
+    @classmethod
+    def load(cls, directory) -> "CalibrationResult":
+        """Read a folder written by :meth:`save`."""
+        import xarray as xr
+
+        directory = Path(directory)
+        paths = {kind: directory / name for kind, name in FILES.items()}
+        for path in paths.values():
+            if not path.is_file():
+                raise InputError(f"{path}: no such file (not a calibration folder?)")
+        data = json.loads(paths["json"].read_text())
+        free = tuple(FreeParameter(f["path"], f["lower"], f["upper"], f["transform"]) for f in data["problem"]["free"])
+        unc = data["uncertainty"]
+        entries = [unc["parameters"][f.path] for f in free]
+
+        def column(key):
+            return np.array([np.inf if e[key] is None else e[key] for e in entries], dtype=float)
+
+        uncertainty = Uncertainty(
+            tuple(f.path for f in free), column("estimate"), column("standard_error_transformed"), column("lower"),
+            column("upper"), unc["level"], unc["sigma"], unc["dof"],
+            np.array([[np.nan if v is None else v for v in row] for row in unc["correlation"]], dtype=float),
+            np.array([np.inf if v is None else v for v in unc["singular_values"]], dtype=float),
+            column("whole_range_effect"), np.array([e["identifiable"] for e in entries]),
+            tuple(tuple(e["notes"]) for e in entries))
+        with xr.open_dataset(paths["signals"], engine="h5netcdf") as ds:
+            signals = {k: ds[f"rod_acceleration_{k}"].values.copy() for k in SERIES}
+            time = ds["time"].values.copy()
+        spectra = data["spectra"]
+        return cls(data["problem"], free, data["method"], column("start"), column("estimate"),
+                   load_parameters(paths["parameters"]), uncertainty, data["fit"], data["methods"],
+                   data["histories"], data["evaluations"], data["starts"], np.array(spectra["frequency"]),
+                   {k: np.array(spectra[k]) for k in SERIES}, time, signals, data["synthetic"], data["truth"])
+
+
+__all__ = ["FILES", "CalibrationResult"]

@@ -1,0 +1,189 @@
+"""Parameter uncertainty at the optimum from the Jacobian, and which parameters the data identify.
+
+Linearised nonlinear least squares: with J = ∂ε/∂u at the estimate (m bins × n parameters,
+unit coordinates u, :mod:`damperlab.calibration.free`) and the residual ε,
+
+    σ² = εᵀε / (m − n),        Cov(u) = σ² (JᵀJ)⁻¹        (by the SVD of J),
+
+mapped to the transformed coordinates T = value or log10(value) by the constant factor
+T(upper) − T(lower). Intervals are T̂ ± t(m − n)·se(T), mapped back to the parameter's unit
+(so they are asymmetric for log10 parameters). The correlation matrix is that of Cov(u).
+
+Caveat: the residuals of neighbouring Welch bins are correlated (Hamming window, 50 %
+overlap), and the model is linearised; the intervals are therefore indicative and tend to be
+optimistic. They are the paper's kind of evidence, not a full uncertainty analysis.
+
+A parameter is flagged **not identifiable** if
+
+- its 95 % interval is wider than 100 % of the estimate (or infinite), or
+- moving it across its whole bound range changes the log10 PSD by less than ``min_effect``
+  rms over the band (linearised, ``‖J[:, i]‖/√m``; default 0.01, i.e. 2.3 % in PSD or
+  0.1 dB — about a fifth of the scatter of a 10 s Welch estimate, 0.43/√K for K ≈ 77
+  segments). This second test does not depend on the noise level, so it also speaks for
+  noiseless synthetic data, where σ and with it every interval can be tiny.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+from .free import FreeParameter
+
+MIN_EFFECT = 0.01  # whole-range rms change of log10 PSD below which a parameter is flagged [-]
+MAX_RELATIVE_WIDTH = 1.0  # 95 % interval width / estimate above which a parameter is flagged [-]
+STRONG_CORRELATION = 0.95  # |r| above which a pair is noted as strongly correlated [-]
+AT_BOUND = 1e-3  # distance from a bound in unit coordinates below which an estimate is "at the bound" [-]
+
+
+@dataclass(frozen=True)
+class Uncertainty:
+    """Standard errors, intervals, correlation and identifiability of the estimate.
+
+    Attributes
+    ----------
+    paths : tuple of str
+        Free parameters.
+    estimate : ndarray
+        Estimate [units].
+    standard_error : ndarray
+        Standard error in the transformed coordinate [unit, or decades for log10].
+    lower, upper : ndarray
+        Confidence interval [units].
+    level : float
+        Confidence level of the interval [-], e.g. 0.95.
+    sigma : float
+        Residual standard deviation [log10 units].
+    dof : int
+        Degrees of freedom m − n.
+    correlation : ndarray
+        Parameter correlation matrix [-].
+    singular_values : ndarray
+        Singular values of J in unit coordinates [-].
+    effect : ndarray
+        Linearised rms change of log10 PSD across each parameter's bound range [-].
+    identifiable : ndarray of bool
+        False for flagged parameters.
+    reasons : tuple of tuple of str
+        Why each parameter is flagged, and other notes (bound, correlations).
+    """
+
+    paths: tuple
+    estimate: np.ndarray
+    standard_error: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    level: float
+    sigma: float
+    dof: int
+    correlation: np.ndarray
+    singular_values: np.ndarray
+    effect: np.ndarray
+    identifiable: np.ndarray
+    reasons: tuple
+
+    @property
+    def condition_number(self) -> float:
+        """Ratio of the largest to the smallest singular value of J [-] (inf if singular)."""
+        s = self.singular_values
+        return float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
+
+    @property
+    def relative_width(self) -> np.ndarray:
+        """Interval width over the estimate [-]."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return (self.upper - self.lower) / np.abs(self.estimate)
+
+    def to_dict(self) -> dict:
+        """JSON-friendly form (infinite values as None)."""
+        def plain(x):
+            return [None if not np.isfinite(v) else float(v) for v in np.asarray(x, dtype=float).ravel()]
+
+        return {"level": self.level, "sigma": self.sigma, "dof": self.dof, "condition_number":
+                (self.condition_number if np.isfinite(self.condition_number) else None),
+                "singular_values": plain(self.singular_values),
+                "parameters": {path: {"estimate": float(self.estimate[i]),
+                                      "standard_error_transformed": plain([self.standard_error[i]])[0],
+                                      "lower": plain([self.lower[i]])[0], "upper": plain([self.upper[i]])[0],
+                                      "relative_width": plain([self.relative_width[i]])[0],
+                                      "whole_range_effect": float(self.effect[i]),
+                                      "identifiable": bool(self.identifiable[i]), "notes": list(self.reasons[i])}
+                               for i, path in enumerate(self.paths)},
+                "correlation": [plain(row) for row in self.correlation]}
+
+
+def parameter_uncertainty(jacobian, residual, free: tuple[FreeParameter, ...], u, *, level: float = 0.95,
+                          min_effect: float = MIN_EFFECT) -> Uncertainty:
+    """Linearised uncertainty and identifiability at the estimate (see the module notes).
+
+    Parameters
+    ----------
+    jacobian : array_like
+        ∂ε/∂u at the estimate, shape (m, n).
+    residual : array_like
+        ε at the estimate, length m [log10 units].
+    free : tuple of FreeParameter
+        The free parameters (bounds and transforms).
+    u : array_like
+        Estimate in unit coordinates.
+    level : float
+        Confidence level, in (0, 1).
+    min_effect : float
+        Whole-range rms effect on log10 PSD below which a parameter is flagged [-].
+
+    Returns
+    -------
+    Uncertainty
+    """
+    J = np.asarray(jacobian, dtype=float)
+    r = np.asarray(residual, dtype=float)
+    u = np.asarray(u, dtype=float)
+    m, n = J.shape
+    dof = m - n
+    sigma = float(np.sqrt(r @ r / dof))
+    _, s, vt = np.linalg.svd(J, full_matrices=False)
+    rank_ok = s > s[0] * 1e-12 if s[0] > 0 else np.zeros_like(s, dtype=bool)
+    inv_s2 = np.where(rank_ok, 1.0 / np.where(rank_ok, s, 1.0) ** 2, np.inf)
+    v = vt.T
+    with np.errstate(invalid="ignore"):
+        terms = np.where(v[:, None, :] * v[None, :, :] != 0, v[:, None, :] * v[None, :, :] * inv_s2, 0.0)
+    cov_u = sigma ** 2 * terms.sum(axis=2)
+    se_u = np.sqrt(np.diag(cov_u))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        correlation = cov_u / np.outer(se_u, se_u)
+    correlation[~np.isfinite(correlation)] = np.nan
+    np.fill_diagonal(correlation, 1.0)
+    span = np.array([f.span for f in free])
+    t_hat = np.array([float(f.transformed(f.from_unit(x))) for f, x in zip(free, u)])
+    se_t = se_u * span
+    k = float(stats.t.ppf(0.5 + level / 2.0, dof))
+    lower = np.array([float(f.untransformed(t - k * e)) for f, t, e in zip(free, t_hat, se_t)])
+    upper = np.array([float(f.untransformed(t + k * e)) for f, t, e in zip(free, t_hat, se_t)])
+    estimate = np.array([float(f.from_unit(x)) for f, x in zip(free, u)])
+    effect = np.linalg.norm(J, axis=0) / np.sqrt(m)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        width = (upper - lower) / np.abs(estimate)
+    identifiable, reasons = [], []
+    for i, f in enumerate(free):
+        notes = []
+        if not np.isfinite(width[i]) or width[i] > MAX_RELATIVE_WIDTH:
+            notes.append(f"{level:.0%} interval wider than {MAX_RELATIVE_WIDTH:.0%} of the estimate "
+                         f"({'infinite' if not np.isfinite(width[i]) else f'{width[i]:.0%}'})")
+        if effect[i] < min_effect:
+            notes.append(f"insensitive: across its whole range [{f.lower:g}, {f.upper:g}] it moves the log10 PSD "
+                         f"by {effect[i]:.2g} rms (< {min_effect:g})")
+        identifiable.append(not notes)
+        if u[i] <= AT_BOUND or u[i] >= 1 - AT_BOUND:
+            notes.append(f"estimate at its {'lower' if u[i] <= AT_BOUND else 'upper'} bound: the interval is a "
+                         "linearisation that ignores the bound")
+        for j in range(n):
+            if j != i and np.isfinite(correlation[i, j]) and abs(correlation[i, j]) > STRONG_CORRELATION:
+                notes.append(f"strongly correlated with {free[j].path} (r = {correlation[i, j]:+.3f})")
+        reasons.append(tuple(notes))
+    return Uncertainty(tuple(f.path for f in free), estimate, se_t, lower, upper, float(level), sigma, int(dof),
+                       correlation, s, effect, np.array(identifiable), tuple(reasons))
+
+
+__all__ = ["MAX_RELATIVE_WIDTH", "MIN_EFFECT", "Uncertainty", "parameter_uncertainty"]

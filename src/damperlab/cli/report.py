@@ -1,0 +1,33 @@
+"""``damperlab report``: one self-contained offline HTML file from the outputs of other commands.
+
+Each DIR is an output folder of simulate, calibrate, sensitivity, fv or optimize, or holds
+such folders (up to two levels down, e.g. a whole ``demo-output``). Figures are embedded,
+so the file can be mailed or archived on its own.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+
+from ..report import build_report
+
+
+def register(subparsers) -> None:
+    """Add the ``report`` command."""
+    parser = subparsers.add_parser("report", help="one self-contained HTML report of output folders",
+                                   description=__doc__.splitlines()[0])
+    parser.add_argument("dirs", nargs="+", metavar="DIR", help="output folder(s) to report on")
+    parser.add_argument("--out", default="report.html", metavar="FILE", help="HTML file to write (default report.html)")
+    parser.add_argument("--title", help="title of the report (default 'damperlab report')")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Build the report selected by ``args``; return the exit code."""
+    command = ["damperlab", "report", *args.dirs, "--out", args.out]
+    if args.title:
+        command += ["--title", args.title]
+    path = build_report(args.dirs, args.out, title=args.title, command_lines=[shlex.join(command)])
+    print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
+    return 0

@@ -1,0 +1,235 @@
+"""Simulated and measured force–velocity characterisation: :func:`fv_from_model`, :func:`fv_from_measurement`.
+
+Both reduce a record to cycles with the same code (:mod:`damperlab.fv.signals`) and return an
+:class:`~damperlab.fv.result.FVResult`. The model's stroke velocity is its own state (no
+estimation); a measurement's velocity is estimated from the displacement (Savitzky–Golay
+derivative, stated in the result). Simulated cycles are the drive's periods; measured cycles
+run from one full extension to the next.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import math
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+from scipy.signal import savgol_filter
+
+from ..errors import InputError
+from ..measurement import Measurement, read_measurement
+from ..parameters import Parameters, default_parameters, derive, parameter_hash, to_toml
+from ..simulation import _package_version, simulate
+from .conventions import REBOUND_POSITIVE
+from .programme import FVProgramme, load_programme
+from .result import FVResult, assemble
+from .signals import (DEFAULT_THRESHOLD, DEFAULT_WINDOW_FRACTION, analyse_cycle, estimate_velocity,
+                      find_reversals)
+
+PHASE_POINTS = 257
+STROKE_MARGIN = 0.9  # the amplitude must stay below this fraction of the smaller stroke limit
+DEFINITIONS = {
+    "peak_force": "largest force in each direction within a cycle; peak velocity likewise",
+    "gas_force": "mean of the forces at the two stroke reversals (velocity zero crossings) of a cycle",
+    "energy": "closed integral of F dx over a cycle (energy dissipated, >= 0)",
+    "displacement": "stroke about its mean over the averaged cycles",
+}
+
+
+def fv_from_model(parameters: Parameters | None = None, programme: FVProgramme | str | None = None, *,
+                  convention: str = REBOUND_POSITIVE, progress=None) -> FVResult:
+    """Simulated F–v characterisation: one sine test on the tester per ladder point.
+
+    Each point runs :func:`damperlab.simulate` with the point's sine drive, settled for the
+    longer of ``programme.settle_cycles`` cycles and ``parameters.test.settle_time``; the
+    analysed cycles are the drive's periods, with the stroke, stroke velocity and damper
+    force of the model (the tester's tracking lag included: the achieved peak velocities are
+    reported, not the nominal ones).
+
+    Parameters
+    ----------
+    parameters : Parameters, optional
+        Damper and tester; default the paper's set.
+    programme : FVProgramme or str, optional
+        The ladder, or a preset name / TOML path (:func:`load_programme`); default ``"default"``.
+    convention : str
+        Sign convention of the result.
+    progress : callable, optional
+        Called as ``progress(done, total)`` in points after each point.
+
+    Returns
+    -------
+    FVResult
+
+    Raises
+    ------
+    InputError
+        If an amplitude would drive the piston beyond 90 % of the stroke limits.
+    SimulationError
+        If a simulation fails.
+    """
+    params = parameters if parameters is not None else default_parameters()
+    if programme is None or isinstance(programme, (str, Path)):
+        programme = load_programme(programme or "default")
+    limits = derive(params)
+    limit = STROKE_MARGIN * min(-limits.rebound_stroke_limit, limits.compression_stroke_limit)
+    if max(programme.amplitudes) > limit:
+        raise InputError(f"F–v programme {programme.name!r}: amplitude {max(programme.amplitudes):.4g} m exceeds "
+                         f"{STROKE_MARGIN:.0%} of the damper's stroke limit ({limit / STROKE_MARGIN:.4g} m)")
+    points = []
+    for i in range(programme.n_points):
+        drive = programme.drive(i)
+        result = simulate(params, drive, output_rate=programme.output_rate, substeps=programme.substeps,
+                          settle_time=programme.settle_time(i, params.test.settle_time))
+        x, v, force = -result["stroke"], -result["stroke_velocity"], result["damper_force"]
+        rate = result.sample_rate
+        reversals = find_reversals(x, v)
+        period = rate / programme.frequencies[i]
+        temperature = np.full(len(x), params.damper.fluid.temperature)
+        cycles = [analyse_cycle(x, v, force, k * period, (k + 1) * period, reversals, rate, PHASE_POINTS,
+                                temperature, period=period) for k in range(programme.cycles)]
+        points.append({"source": f"model, {drive.frequency:.4g} Hz x {drive.amplitude * 1e3:.4g} mm",
+                       "nominal_velocity": programme.velocities[i], "cycles": cycles, "used": [True] * len(cycles)})
+        if progress is not None:
+            progress(i + 1, programme.n_points)
+    attrs = {"velocity_method": "the model's stroke velocity (a state of the simulation)",
+             "cycle_segmentation": "the drive's periods from the start of the analysed window",
+             "definitions": DEFINITIONS, "temperature_note": "the model is isothermal at damper.fluid.temperature",
+             "programme": programme.to_dict(), "parameter_set": params.name, "parameter_hash": parameter_hash(params),
+             "parameters_toml": to_toml(params), "damperlab_version": _package_version(), "created": _now()}
+    return assemble(points, convention, "model", attrs, PHASE_POINTS)
+
+
+def fv_from_measurement(measurements: Measurement | str | Path | Sequence[Measurement | str | Path], *,
+                        convention: str = REBOUND_POSITIVE, force_positive: str | None = None,
+                        stroke_positive: str = "auto", force_channel: str = "damper_force",
+                        displacement_channel: str = "stroke", window: int | None = None,
+                        window_fraction: float = DEFAULT_WINDOW_FRACTION, polyorder: int = 3,
+                        smooth_force: bool = True, threshold: float = DEFAULT_THRESHOLD,
+                        discard_cycles: int = 1) -> FVResult:
+    """Measured F–v characterisation: one point per record (a dyno file or any Measurement).
+
+    Per record: the velocity is the Savitzky–Golay derivative of the displacement
+    (:func:`damperlab.fv.signals.estimate_velocity`; window ``window`` samples, default
+    ``window_fraction`` of the fundamental period, polynomial order ``polyorder``); the force
+    is smoothed by the same window (zero phase) when ``smooth_force``, so force and velocity
+    share one bandwidth; cycles run from full extension to full extension (hysteresis
+    ``threshold``); the first ``discard_cycles`` complete cycles (the start-up from rest) are
+    reported but not averaged. Points are ordered by peak velocity.
+
+    Parameters
+    ----------
+    measurements : Measurement, path, or a sequence of them
+        The records; paths are read by :func:`damperlab.measurement.read_measurement`.
+    convention : str
+        Sign convention of the result.
+    force_positive : {"rebound", "compression"}, optional
+        Direction in which the record's force is positive. Default: ``"compression"`` for
+        dyno files (their reader notes that the gas force reads positive) and ``"rebound"``
+        otherwise (damperlab's channel convention, the force on the rod).
+    stroke_positive : {"auto", "compression", "extension"}
+        Direction in which the record's displacement grows. ``"auto"`` takes the one for which
+        the damper dissipates energy (∮ F dx > 0 over the complete cycles), as every passive
+        damper does; the choice is recorded in the result.
+    force_channel, displacement_channel : str
+        Channels used (SI: N and m).
+    window : int, optional
+        Savitzky–Golay window [samples].
+    window_fraction : float
+        Default window as a fraction of the fundamental period [-].
+    polyorder : int
+        Savitzky–Golay polynomial order.
+    smooth_force : bool
+        Smooth the force with the same window.
+    threshold : float
+        Hysteresis of the reversal search, fraction of the peak velocity [-].
+    discard_cycles : int
+        Complete cycles at the start left out of the averages.
+
+    Returns
+    -------
+    FVResult
+
+    Raises
+    ------
+    InputError
+        For a missing channel, an unknown direction, or a record without enough cycles.
+    """
+    items = [measurements] if isinstance(measurements, (Measurement, str, Path)) else list(measurements)
+    if not items:
+        raise InputError("fv_from_measurement: no measurement given")
+    points, methods = [], []
+    for item in items:
+        m = item if isinstance(item, Measurement) else read_measurement(item)
+        point, method = _measured_point(m, force_positive, stroke_positive, force_channel, displacement_channel,
+                                        window, window_fraction, polyorder, smooth_force, threshold, discard_cycles)
+        points.append(point)
+        methods.append(method)
+    order = np.argsort([p["speed"] for p in points], kind="stable")
+    points = [points[i] for i in order]
+    methods = [methods[i] for i in order]
+    attrs = {"velocity_method": [m["velocity"] for m in methods],
+             "force_processing": [m["force"] for m in methods],
+             "input_signs": [m["signs"] for m in methods],
+             "cycle_segmentation": (f"full extension to full extension; reversals with hysteresis {threshold:g} x "
+                                    f"peak velocity; first {discard_cycles} complete cycle(s) not averaged"),
+             "definitions": DEFINITIONS, "files": [p["source"] for p in points],
+             "damperlab_version": _package_version(), "created": _now()}
+    return assemble(points, convention, "measurement", attrs, PHASE_POINTS)
+
+
+def _measured_point(m: Measurement, force_positive, stroke_positive, force_channel, displacement_channel, window,
+                    window_fraction, polyorder, smooth_force, threshold, discard_cycles):
+    where = str(m.metadata.get("source", "measurement"))
+    for name in (force_channel, displacement_channel):
+        if name not in m:
+            raise InputError(f"{where}: no channel {name!r} (has {', '.join(m.channels)})")
+    is_dyno = m.metadata.get("format") == "dyno"
+    if force_positive is None:
+        force_positive = "compression" if is_dyno else "rebound"
+    if force_positive not in ("rebound", "compression"):
+        raise InputError(f"force_positive = {force_positive!r}: expected 'rebound' or 'compression'")
+    if stroke_positive not in ("auto", "compression", "extension"):
+        raise InputError(f"stroke_positive = {stroke_positive!r}: expected 'auto', 'compression' or 'extension'")
+    if isinstance(discard_cycles, bool) or not isinstance(discard_cycles, int) or discard_cycles < 0:
+        raise InputError(f"discard_cycles must be an integer >= 0, got {discard_cycles!r}")
+    rate = m.sample_rate
+    estimate = estimate_velocity(m[displacement_channel], rate, window=window, polyorder=polyorder,
+                                 window_fraction=window_fraction)
+    force = m[force_channel] * (1.0 if force_positive == "rebound" else -1.0)
+    if smooth_force:
+        force = savgol_filter(force, estimate.window, polyorder, mode="interp")
+    temperature = m["temperature"] if "temperature" in m else None
+    sign = -1.0 if stroke_positive == "compression" else 1.0
+    cycles = _cycles(sign * estimate.displacement, sign * estimate.velocity, force, rate, threshold, temperature)
+    if stroke_positive == "auto" and cycles and sum(c["energy"] for c in cycles) < 0:
+        sign = -1.0
+        cycles = _cycles(sign * estimate.displacement, sign * estimate.velocity, force, rate, threshold, temperature)
+    if len(cycles) <= discard_cycles:
+        raise InputError(f"{where}: {len(cycles)} complete cycle(s) found (full extension to full extension), "
+                         f"need more than discard_cycles = {discard_cycles}")
+    used = [j >= discard_cycles for j in range(len(cycles))]
+    speeds = [0.5 * (c["rebound_velocity"] - c["compression_velocity"]) for c, u in zip(cycles, used) if u]
+    settings = m.metadata.get("test_settings", {}) if is_dyno else {}
+    nominal = float(settings.get("nominal_speed", math.nan))
+    stroke_sign = "extension" if sign > 0 else "compression"
+    decided = " (auto: the direction in which the damper dissipates)" if stroke_positive == "auto" else ""
+    method = {"velocity": estimate.describe(rate),
+              "force": (f"smoothed by the same Savitzky-Golay window ({estimate.window} samples, order {polyorder})"
+                        if smooth_force else "as recorded"),
+              "signs": f"{where}: force positive in {force_positive}, displacement grows in {stroke_sign}{decided}"}
+    point = {"source": Path(where).name, "nominal_velocity": nominal, "cycles": cycles, "used": used,
+             "speed": float(np.mean(speeds))}
+    return point, method
+
+
+def _cycles(x, v, force, rate, threshold, temperature):
+    reversals = find_reversals(x, v, threshold)
+    ext = reversals.extension
+    return [analyse_cycle(x, v, force, ext[k], ext[k + 1], reversals, rate, PHASE_POINTS, temperature)
+            for k in range(len(ext) - 1)]
+
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")

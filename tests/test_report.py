@@ -25,8 +25,8 @@ from damperlab.report import build_report
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 CHROMIUM = Path("/usr/bin/chromium")
-ALL_SECTIONS = {"sec-parameters", "sec-simulate", "sec-calibrate", "sec-sensitivity", "sec-fv", "sec-optimize",
-                "sec-provenance"}
+ALL_SECTIONS = ["sec-parameters", "sec-simulate", "sec-calibrate", "sec-sensitivity", "sec-fv", "sec-optimize",
+                "sec-provenance"]
 REFERENCE_ATTRIBUTES = {"src", "href", "srcset", "action", "formaction", "data", "poster", "background", "cite",
                         "xlink:href", "ping", "manifest", "longdesc", "usemap"}
 
@@ -52,15 +52,22 @@ def write_json(path: Path, data) -> None:
 
 def make_calibration(folder: Path) -> None:
     folder.mkdir()
+    free = ["damper.topmount.damping", "damper.friction.max_force"]
+    history = [{"index": i, "values": dict(zip(free, (44.75 + i, 30.0 - i))), "cost": 0.1 / (i + 1),
+                "evaluations": 3 * i, "elapsed": 0.5 * i} for i in range(30)]
     write_json(folder / "calibration.json", {
-        "measurement": "synthetic.csv", "free": ["damper.topmount.damping", "damper.friction.max_force"],
+        "problem": {"measurement": "synthetic.csv", "band": [0.0, 500.0],
+                    "free": [{"path": p, "lower": 10.0, "upper": 100.0, "transform": "log"} for p in free]},
+        "method": "lm", "synthetic": True, "values": dict(zip(free, (50.0, 28.0))),
+        "fit": {"cost_start": 0.4, "cost": 0.012, "pearson_start": 0.91, "pearson": 0.99},
         "methods": [{"method": "lm", "cost": 0.012, "iterations": 9, "evaluations": 31, "status": "converged"},
-                    {"method": "nelder-mead", "cost": 0.013, "iterations": 80, "evaluations": 150,
-                     "status": "converged"}],
+                    {"method": "nm", "cost": 0.013, "iterations": 80, "evaluations": 150, "status": "converged"}],
+        "histories": {"lm": history, "nm": history[:5]},
         "uncertainty": {"level": 0.95, "parameters": {
-            "damper.topmount.damping": {"estimate": 50.0, "lower": 45.0, "upper": 55.0, "identifiable": True},
-            "damper.friction.max_force": {"estimate": 28.0, "lower": 20.0, "upper": 36.0, "identifiable": True}},
+            free[0]: {"estimate": 50.0, "lower": 45.0, "upper": 55.0, "identifiable": True},
+            free[1]: {"estimate": 28.0, "lower": 20.0, "upper": 36.0, "identifiable": True}},
             "correlation": [[1.0, -0.41], [-0.41, 1.0]]},
+        "spectra": {"frequency": [i * 3.9 for i in range(257)], "measured": [1e-3] * 257, "estimate": [1.1e-3] * 257},
         "seed": 7})
     calibrated = dl.replace(dl.default_parameters(), {"damper.topmount.damping": 50.0}, source="calibration")
     dl.save_parameters(calibrated, folder / "calibrated.toml")
@@ -93,6 +100,8 @@ def make_fv(folder: Path) -> None:
                       "rebound_force": {**point, "values": [310.0, 980.0, 2150.0]},
                       "compression_force": {**point, "values": [-120.0, -380.0, -700.0]},
                       "loop_force": {"dims": ["point", "phase"], "units": "N", "values": [[0, 1], [0, 2], [0, 3]]}}})
+    write_json(folder / "fit.json", {"target": "spec", "points": [
+        {"velocity": 0.26, "target_force": 1000.0, "tolerance": 100.0, "fitted_force": 985.0, "within": True}]})
     write_png(folder / "fv_curves.png", (90, 30, 120))
     write_png(folder / "fv_work.png", (20, 120, 120))
     (folder / "broken.png").write_bytes(b"not a png at all")
@@ -105,6 +114,7 @@ def make_optimisation(folder: Path) -> None:
         "improvement": [{"band": "50-500 Hz", "before": 3.1, "after": 2.2, "change_dB": -2.98}],
         "fv_margin": [{"velocity": 0.26, "margin": 0.04}, {"velocity": 1.0, "margin": 0.02}],
         "design": {"damper.topmount.stiffness": {"nominal": 1.9e5, "optimum": 1.6e5}}})
+    write_json(folder / "notes.json", {"workers": 2, "seed": 12})
     write_png(folder / "optimize_improvement.png", (160, 160, 20))
 
 
@@ -191,7 +201,7 @@ def rows_starting(page: Page, first: str) -> list:
 
 def test_every_section_whose_inputs_exist_is_present(full_report):
     page = parse(full_report)
-    assert set(page.sections) == ALL_SECTIONS
+    assert page.sections == ALL_SECTIONS  # each once, in this order
     text = " ".join(page.text)
     for topic in ("Measured vs model PSD before and after calibration", "Time-domain overlay",
                   "Method comparison and convergence", "Confidence intervals and correlation",
@@ -202,7 +212,7 @@ def test_every_section_whose_inputs_exist_is_present(full_report):
 
 def test_sections_without_inputs_are_left_out(simulate_dir, tmp_path):
     out = build_report([simulate_dir], tmp_path / "r.html")
-    assert set(parse(out).sections) == {"sec-parameters", "sec-simulate", "sec-provenance"}
+    assert parse(out).sections == ["sec-parameters", "sec-simulate", "sec-provenance"]
 
 
 def test_every_figure_is_embedded_as_its_png(demo_dir, full_report):
@@ -244,11 +254,19 @@ def test_key_tables_of_the_results(full_report):
     headers = {tuple(cells) for cells, _ in page.rows}
     assert ("method", "cost", "iterations", "evaluations", "status") in headers  # method comparison
     assert ("name", "estimate", "lower", "upper", "identifiable") in headers  # confidence intervals
+    assert ("index", "values.damper.topmount.damping", "values.damper.friction.max_force", "cost", "evaluations",
+            "elapsed") in headers  # convergence history: nested values flattened into columns
+    text = " ".join(page.text)
+    assert "30 rows" in text  # the 30-iteration history is folded
+    assert "257 values, 0 … 998.4" in text  # long spectra summarised, not tabulated
     assert ["damper.friction.max_force", "28", "20", "36", "true"] in [cells for cells, _ in page.rows]
+    assert ["1", "1", "-0.41"] in [cells for cells, _ in page.rows]  # correlation matrix
     assert ("factor", "label", "weight", "share") in headers  # contributors per band
     assert ("nominal_velocity [m/s]", "rebound_force [N]", "compression_force [N]") in headers  # F–v peaks
     assert ["0.26", "980", "-380"] in [cells for cells, _ in page.rows]
     assert ("band", "before", "after", "change_dB") in headers  # optimisation improvement
+    assert ["0.26", "1000", "100", "985", "true"] in [cells for cells, _ in page.rows]  # fit.json beside fv.json
+    assert "From fit.json" in " ".join(page.text) and "Other JSON files: notes.json" in " ".join(page.text)
     assert "loop_force (point, phase)" in " ".join(page.text)
 
 
@@ -259,7 +277,8 @@ def test_provenance_block(full_report):
     assert rows_starting(page, "damperlab version (report)")[0][0][1] == version("damperlab")
     assert rows_starting(page, "report")[0][0][1] == "damperlab demo"
     seeds = {(cells[1], cells[2]) for cells, _ in page.rows if len(cells) == 3 and "seed" in cells[1]}
-    assert {("drive_settings.seed", "0"), ("seed", "7"), ("seed", "11"), ("test.seed", "0")} <= seeds
+    assert {("drive_settings.seed", "0"), ("seed", "7"), ("seed", "11"), ("notes.json: seed", "12"),
+            ("test.seed", "0")} <= seeds
     assert rows_starting(page, "report written")[0][0][1][:2] == "20"
 
 

@@ -182,7 +182,8 @@ def _write_csv(measurement: Measurement, attrs: dict, path: Path) -> None:
 def _write_netcdf(measurement: Measurement, attrs: dict, path: Path) -> None:
     import xarray as xr
 
-    data = {name: ("time", values, {"units": measurement.units[name]}) for name, values in measurement.channels.items()}
+    data = {name: ("time", values, {"units": measurement.units[name]})
+            for name, values in measurement.channels.items()}
     dataset = xr.Dataset(data, coords={"time": ("time", measurement.time, {"units": "s"})},
                          attrs={key: (str(value) if isinstance(value, bool) else value) for key, value in attrs.items()})
     dataset.to_netcdf(path, engine="h5netcdf")

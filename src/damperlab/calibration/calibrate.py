@@ -20,9 +20,10 @@ from .uncertainty import MIN_EFFECT, parameter_uncertainty
 
 def calibrate(measurement, parameters: Parameters | None = None, free=None, method: str = "lm",
               band=(0.0, 500.0), *, start: Mapping[str, float] | None = None, multistart: int = 1, seed: int = 0,
-              discard: float = 0.5, fade_in: float = 0.1, welch: Mapping | None = None, drive_channel: str | None = None,
+              discard: float = 0.5, fade_in: float = 0.1, welch: Mapping | None = None,
+              drive_channel: str | None = None,
               workers: int | None = None, max_iterations: int | None = None, xtol: float = 1e-4,
-              ftol: float = 1e-3, gtol: float = 1e-8, fd_step: float = 1e-3, substeps: int = 4,
+              ftol: float = 1e-3, gtol: float = 1e-8, fd_step: float = 1e-4, substeps: int = 4,
               newton_tol: float = 1e-7, level: float = 0.95, min_effect: float = MIN_EFFECT,
               progress=None) -> CalibrationResult:
     """Adjust free parameters so that the model's rod-acceleration PSD matches the measured one.

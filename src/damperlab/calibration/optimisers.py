@@ -239,7 +239,7 @@ def start_points(problem: CalibrationProblem, start_values, multistart: int = 1,
 
 
 def run_method(problem: CalibrationProblem, pool: ModelPool, method: str, starts, *, max_iterations=None,
-               xtol: float = 1e-4, ftol: float = 1e-3, gtol: float = 1e-8, fd_step: float = 1e-3,
+               xtol: float = 1e-4, ftol: float = 1e-3, gtol: float = 1e-8, fd_step: float = 1e-4,
                progress=None) -> MethodRun:
     """Run one optimiser from each start; the best (lowest cost) start gives the result.
 

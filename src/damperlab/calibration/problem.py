@@ -154,7 +154,8 @@ class CalibrationProblem:
         self._check_free_values()
         time = measurement.time
         s = np.clip(time / self.fade_in, 0.0, 1.0) if self.fade_in > 0 else np.ones_like(time)
-        drive = ReplayDrive(time=time, displacement=s ** 3 * (10 - 15 * s + 6 * s ** 2) * measurement[self.drive_channel])
+        fade = s ** 3 * (10 - 15 * s + 6 * s ** 2)
+        drive = ReplayDrive(time=time, displacement=fade * measurement[self.drive_channel])
         n_model = int(round(drive.duration * self.rate))  # samples simulate() returns for this drive
         first = int(round(self.discard * self.rate))
         nperseg = int(self.welch["nperseg"])
@@ -232,7 +233,8 @@ class CalibrationProblem:
         meta = self.measurement.metadata
         return {"measurement": str(meta.get("source", "in memory")), "synthetic": bool(self.measurement.synthetic),
                 "drive_channel": self.drive_channel, "sample_rate": self.rate,
-                "duration": self.n_samples / self.rate, "discard": self.discard, "fade_in": self.fade_in, "band": list(self.band),
+                "duration": self.n_samples / self.rate, "discard": self.discard, "fade_in": self.fade_in,
+                "band": list(self.band),
                 "bins": int(len(self.frequencies)), "welch": dict(self.welch), "substeps": self.model.substeps,
                 "newton_tol": self.model.newton_tol, "parameter_set": self.parameters.name,
                 "free": [free.describe() for free in self.free]}

@@ -13,7 +13,7 @@ import sys
 
 from ..errors import InputError, SimulationError
 
-COMMANDS = ("params", "simulate", "sensitivity", "demo")
+COMMANDS = ("params", "simulate", "sensitivity", "fv", "optimize", "report", "demo")
 
 
 def build_parser() -> argparse.ArgumentParser:

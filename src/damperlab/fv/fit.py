@@ -251,7 +251,8 @@ def fit_fv(target: FVTarget, parameters: Parameters | None = None, free: Sequenc
         their dotted paths; default the four flow scales.
     programme : FVProgramme or str, optional
         The ladder of each trial; default the ``quick`` preset (one cycle per point) at the
-        target's velocities.
+        target's velocities, with the target's stroke amplitudes when it has them (a measured
+        target) and the preset's otherwise.
     bounds : mapping, optional
         ``{name or path: (low, high)}`` replacing :data:`DEFAULT_BOUNDS`.
     initial : mapping, optional
@@ -280,7 +281,8 @@ def fit_fv(target: FVTarget, parameters: Parameters | None = None, free: Sequenc
     convention = check_convention(convention)
     names = resolve_free(free)
     if programme is None:
-        programme = load_programme("quick").with_velocities(target.velocities)
+        stroke = {"amplitude": target.amplitude} if target.amplitude else {}
+        programme = load_programme("quick").with_velocities(target.velocities, **stroke)
     elif isinstance(programme, (str, Path)):
         programme = load_programme(programme)
     limits = dict(DEFAULT_BOUNDS)

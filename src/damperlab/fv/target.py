@@ -72,6 +72,9 @@ class FVTarget:
         Target gas force [N], rebound-positive (NaN: none).
     gas_force_tolerance : float
         Its tolerance half-width [N].
+    amplitude : tuple of float
+        Stroke amplitude of each point [m] where the target was measured with a known
+        stroke (a fit then simulates the same stroke); empty if unknown.
     name : str
         What the target is (file, specification).
     """
@@ -84,6 +87,7 @@ class FVTarget:
     compression_tolerance: tuple[float, ...]
     gas_force: float = math.nan
     gas_force_tolerance: float = DEFAULT_MINIMUM_TOLERANCE
+    amplitude: tuple[float, ...] = ()
     name: str = "target"
 
     def __post_init__(self):
@@ -107,6 +111,10 @@ class FVTarget:
                              f"must be positive and the compression force ({self.compression_force[-1]:g} N) negative "
                              "in the rebound-positive convention; give signed forces in the file's convention "
                              "(a table of magnitudes is the usual cause)")
+        amplitude = tuple(float(a) for a in self.amplitude)
+        if amplitude and (len(amplitude) != len(self.rebound_velocity) or min(amplitude) <= 0):
+            raise InputError(f"{self.name}: amplitude needs one positive value [m] per point, got {list(amplitude)}")
+        object.__setattr__(self, "amplitude", amplitude)
         object.__setattr__(self, "gas_force", float(self.gas_force))
         object.__setattr__(self, "gas_force_tolerance", float(self.gas_force_tolerance))
 
@@ -162,7 +170,7 @@ class FVTarget:
         """The peak F–v points of a (measured or simulated) result as a target.
 
         Tolerances are ``max(relative_tolerance·|F|, minimum_tolerance)``; the gas force is
-        that of the slowest point.
+        that of the slowest point; the points' stroke amplitudes are kept.
         """
         r = result.with_convention(REBOUND_POSITIVE)
         order = np.argsort(r["rebound_velocity"])
@@ -171,7 +179,7 @@ class FVTarget:
         return cls(tuple(r["rebound_velocity"][order]), tuple(reb), tol[0],
                    tuple(-r["compression_velocity"][order]), tuple(com), tol[1],
                    gas_force=float(r["gas_force"][order[0]]), gas_force_tolerance=minimum_tolerance,
-                   name=name or f"F-v {r.kind}: " + ", ".join(r.sources))
+                   amplitude=tuple(r["amplitude"][order]), name=name or f"F-v {r.kind}: " + ", ".join(r.sources))
 
     # ------------------------------------------------------------------ use
     @property
@@ -214,7 +222,7 @@ class FVTarget:
                 "compression_force": list(self.compression_force),
                 "compression_tolerance": list(self.compression_tolerance),
                 "gas_force": None if math.isnan(self.gas_force) else self.gas_force,
-                "gas_force_tolerance": self.gas_force_tolerance}
+                "gas_force_tolerance": self.gas_force_tolerance, "amplitude": list(self.amplitude)}
 
 
 def load_target(path: str | Path, *, relative_tolerance: float = DEFAULT_RELATIVE_TOLERANCE,
@@ -322,15 +330,15 @@ def _read_csv(path: Path, relative_tolerance: float, minimum_tolerance: float) -
         sign = sign_from_rebound_positive(convention)
         v_r = [abs(v) for v in column("rebound_velocity", "velocity")]
         v_c = [abs(v) for v in column("compression_velocity", "velocity")]
-        reb, com = [sign * f for f in rebound], [sign * f for f in compression]
-        order_r, order_c = np.argsort(v_r), np.argsort(v_c)
-        tol = [tuple(np.maximum(relative_tolerance * np.abs(np.asarray(f)[o]), minimum_tolerance))
-               for f, o in ((reb, order_r), (com, order_c))]
+        order = np.argsort(v_r)  # points stay paired, as in FVTarget.from_result
+        reb, com = (sign * np.asarray(f)[order] for f in (rebound, compression))
+        tol = [tuple(np.maximum(relative_tolerance * np.abs(f), minimum_tolerance)) for f in (reb, com)]
         gas = column("gas_force", "force", required=False)
-        return FVTarget(tuple(np.asarray(v_r)[order_r]), tuple(np.asarray(reb)[order_r]), tol[0],
-                        tuple(np.asarray(v_c)[order_c]), tuple(np.asarray(com)[order_c]), tol[1],
-                        gas_force=sign * gas[int(order_r[0])] if gas else math.nan,
-                        gas_force_tolerance=minimum_tolerance, name=path.name)
+        amplitude = column("amplitude", "length", required=False)
+        return FVTarget(tuple(np.asarray(v_r)[order]), tuple(reb), tol[0], tuple(np.asarray(v_c)[order]), tuple(com),
+                        tol[1], gas_force=sign * gas[int(order[0])] if gas else math.nan,
+                        gas_force_tolerance=minimum_tolerance,
+                        amplitude=tuple(np.asarray(amplitude)[order]) if amplitude else (), name=path.name)
     def tolerance(key, forces):
         value = column(key, "tolerance", required=False)
         if isinstance(value, tuple):  # [%] of the force, floored

@@ -41,6 +41,8 @@ class OutputFolder:
         Its PNG files, sorted by name.
     written : datetime
         Modification time of its JSON file (UTC).
+    extra : dict of str → Any
+        Contents of its other JSON files (e.g. ``fit.json`` beside ``fv.json``), by file name.
     """
 
     kind: str
@@ -49,6 +51,7 @@ class OutputFolder:
     data: Any
     figures: list[Path] = field(default_factory=list)
     written: datetime | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
 
     @property
     def json_name(self) -> str:
@@ -74,11 +77,18 @@ def folder_kind(path: Path) -> str | None:
     return next((kind for kind, name in KIND_FILES.items() if (path / name).is_file()), None)
 
 
+def _subfolders(folder: Path) -> list[Path]:
+    try:
+        return sorted(p for p in folder.iterdir() if p.is_dir())
+    except OSError:  # unreadable: nothing to report from it
+        return []
+
+
 def _candidates(root: Path) -> Iterable[Path]:
     level = [root]
     for _ in range(SEARCH_DEPTH + 1):
         yield from level
-        level = sorted(p for folder in level for p in folder.iterdir() if p.is_dir())
+        level = [p for folder in level for p in _subfolders(folder)]
 
 
 def _read_json(path: Path) -> Any:
@@ -119,9 +129,10 @@ def find_outputs(dirs: Iterable[str | Path]) -> list[OutputFolder]:
                 continue
             seen.add(path.resolve())
             json_path = path / KIND_FILES[kind]
+            extra = {p.name: _read_json(p) for p in sorted(path.glob("*.json")) if p != json_path}
             found.append(OutputFolder(
                 kind, path, _label(given, root, path), _read_json(json_path), sorted(path.glob("*.png")),
-                datetime.fromtimestamp(json_path.stat().st_mtime, tz=timezone.utc)))
+                datetime.fromtimestamp(json_path.stat().st_mtime, tz=timezone.utc), extra))
         if not outputs:
             raise InputError(f"{given}: no damperlab output found (looked for "
                              f"{', '.join(KIND_FILES.values())} in it and {SEARCH_DEPTH} levels of subfolders)")

@@ -3,33 +3,65 @@
 The commands write differently shaped JSON files; rather than knowing each layout, the view
 recognises three shapes and falls back to name/value rows for the rest:
 
-* a list of records (objects of scalars) → one table, a column per field;
+* a list of records (objects of scalars, or of objects of scalars, whose fields become
+  ``key.field`` columns) → one table, a column per field;
 * an object of records (``{"name": {field: scalar}}``) → one table, a row per name;
 * equal-length lists of scalars side by side in an object → one table, a column per list;
 * a matrix (list of equal-length lists of scalars) → one table, rows and columns numbered;
 * dataset variables (``{"name": {"dims": [...], "units": "N", "values": [...]}}``) → one
   table per dimension of the one-dimensional variables, a column per variable.
 
-Scalars of an object are gathered into one name/value table; nested objects and lists of
+Tables longer than :data:`FOLD_ROWS` rows are folded (``<details>``, open with a click) and
+cut at :data:`MAX_TABLE_ROWS`. Scalars of an object are gathered into one name/value table; nested objects and lists of
 objects with nested content get a heading (their key, or the scalars that identify a list
 item) and are viewed recursively.
 """
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 from .html import LONG_LIST, format_value, heading, is_scalar, is_scalar_list, key_value_table, note, table
 
 MAX_COLUMN_ROWS = 200  # longer parallel lists are data, summarised instead of tabulated
-
-
-def _is_record(value: Any) -> bool:
-    return isinstance(value, Mapping) and bool(value) and all(is_scalar(v) or _short_list(v) for v in value.values())
+FOLD_ROWS = 25  # longer tables are folded
+MAX_TABLE_ROWS = 300  # rows beyond this are left to the JSON file
 
 
 def _short_list(value: Any) -> bool:
     return is_scalar_list(value) and len(value) <= LONG_LIST
+
+
+def _flat(value: Any) -> bool:
+    return is_scalar(value) or _short_list(value)
+
+
+def _record(value: Any) -> dict[str, Any] | None:
+    """``value`` as one table row (nested objects of scalars flattened to ``key.field``), or None."""
+    if not isinstance(value, Mapping) or not value:
+        return None
+    row: dict[str, Any] = {}
+    for key, item in value.items():
+        if _flat(item):
+            row[key] = item
+        elif isinstance(item, Mapping) and item and all(_flat(v) for v in item.values()):
+            row.update({f"{key}.{k}": v for k, v in item.items()})
+        else:
+            return None
+    return row
+
+
+def _is_record(value: Any) -> bool:
+    return _record(value) is not None
+
+
+def long_table(header: Sequence[Any], rows: Sequence[Sequence[Any]]) -> str:
+    """A table, folded when longer than :data:`FOLD_ROWS` and cut at :data:`MAX_TABLE_ROWS` rows."""
+    if len(rows) <= FOLD_ROWS:
+        return table(header, rows)
+    cut = note(f"first {MAX_TABLE_ROWS} of {len(rows)} rows; all are in the JSON file") \
+        if len(rows) > MAX_TABLE_ROWS else ""
+    return f"<details><summary>{len(rows)} rows</summary>{table(header, rows[:MAX_TABLE_ROWS])}{cut}</details>"
 
 
 def _columns(records: list[Mapping[str, Any]]) -> list[str]:
@@ -44,12 +76,13 @@ def records_table(records: list[Mapping[str, Any]], first: tuple[str, list[str]]
 
     ``first`` optionally prepends a column ``(name, values)``.
     """
+    records = [_record(r) for r in records]
     columns = _columns(records)
     rows = [[r.get(c) for c in columns] for r in records]
     if first is not None:
         rows = [[label, *row] for label, row in zip(first[1], rows)]
         columns = [first[0], *columns]
-    return table(columns, rows)
+    return long_table(columns, rows)
 
 
 def _parallel_lists(data: Mapping[str, Any]) -> dict[str, list]:
@@ -69,7 +102,7 @@ def _is_matrix(value: Any) -> bool:
 
 def matrix_table(rows: list[list]) -> str:
     """A matrix with numbered rows and columns."""
-    return table(["", *range(1, len(rows[0]) + 1)], [[i + 1, *row] for i, row in enumerate(rows)])
+    return long_table(["", *range(1, len(rows[0]) + 1)], [[i + 1, *row] for i, row in enumerate(rows)])
 
 
 def _is_variables(value: Any) -> bool:
@@ -88,7 +121,8 @@ def variables_tables(variables: Mapping[str, Mapping[str, Any]], level: int) -> 
             by_dim.setdefault(dims[0], {})[f"{name} [{unit}]" if unit else name] = values
         else:
             other.append(f"{name} ({', '.join(map(str, dims))})")
-    parts = [heading(level, f"per {dim}") + table(list(cols), zip(*cols.values())) for dim, cols in by_dim.items()]
+    parts = [heading(level, f"per {dim}") + long_table(list(cols), list(zip(*cols.values())))
+             for dim, cols in by_dim.items()]
     if other:
         parts.append(note("Not tabulated (more than one dimension, or long): " + ", ".join(other)))
     return "".join(parts)
@@ -132,7 +166,7 @@ def _view_object(data: Mapping[str, Any], level: int) -> str:
     scalars = {k: v for k, v in data.items() if k not in columns and (is_scalar(v) or is_scalar_list(v))}
     parts = [key_value_table(scalars)] if scalars else []
     if columns:
-        parts.append(table(list(columns), zip(*columns.values())))
+        parts.append(long_table(list(columns), list(zip(*columns.values()))))
     for key, value in data.items():
         if key in columns or key in scalars:
             continue

@@ -1,9 +1,10 @@
 """The report's sections: parameters, one per kind of output, and provenance.
 
 Each kind of output folder is shown by topics (:data:`KIND_SECTIONS`): a topic collects the
-JSON entries whose top-level key and the figures whose file name match its patterns; what no
-topic claims is shown under "Settings and results" (JSON) and "Further figures" (PNG), so
-nothing a command writes is left out of the report.
+entries of the folder's JSON file whose top-level key, the other JSON files whose name, and
+the figures whose file name match its patterns; what no topic claims is shown under
+"Settings and results" (JSON entries), "Other JSON files" (folded) and "Further figures"
+(PNG), so nothing a command writes is left out of the report.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from typing import Any, Iterable, Mapping, Sequence
 from ..errors import ParameterError
 from ..parameters import default_parameters, field_info, flatten
 from .collect import OutputFolder, ParameterSet
-from .html import figures, format_value, heading, is_scalar_list, note, table
+from .html import esc, figures, format_value, heading, is_scalar_list, note, table
 from .jsonview import view
 
 
@@ -45,7 +46,8 @@ KIND_SECTIONS = {
     "calibrate": KindSection("Calibration", (
         Topic("Measured vs model PSD before and after calibration", r"psd|spectr|before|after", r"psd|spectr"),
         Topic("Time-domain overlay", r"time|overlay", r"time|overlay"),
-        Topic("Method comparison and convergence", r"method|compar|converg|history|optimi[sz]", r"method|compar|converg"),
+        Topic("Method comparison and convergence", r"method|compar|converg|histor|optimi[sz]|evaluation|start",
+              r"method|compar|converg"),
         Topic("Confidence intervals and correlation", r"confiden|interval|uncertain|correl|covarian|std",
               r"correl|confiden|covarian|interval"),
     )),
@@ -73,19 +75,32 @@ def _match(pattern: str, text: str) -> bool:
     return re.search(pattern, text, re.IGNORECASE) is not None
 
 
-def _split(folder: OutputFolder, topics: Sequence[Topic]) -> tuple[dict, list, dict[str, tuple[dict, list]]]:
-    """JSON entries and figures of ``folder`` per topic, plus what no topic claims."""
+def _topic_of(topics: Sequence[Topic], text: str, attribute: str) -> Topic | None:
+    return next((t for t in topics if _match(getattr(t, attribute), text)), None)
+
+
+def _split(folder: OutputFolder, topics: Sequence[Topic]) -> tuple[dict, dict, list, dict[str, tuple]]:
+    """What of ``folder`` each topic shows, and what no topic claims.
+
+    Returns ``(entries, files, figures)`` left over and, per topic title, the same triple.
+    """
     data = folder.data if isinstance(folder.data, Mapping) else {folder.json_name: folder.data}
-    per_topic: dict[str, tuple[dict, list]] = {t.title: ({}, []) for t in topics}
-    rest: dict[str, Any] = {}
+    per_topic: dict[str, tuple[dict, dict, list]] = {t.title: ({}, {}, []) for t in topics}
+    rest: tuple[dict, dict, list] = ({}, {}, [])
     for key, value in data.items():
-        topic = next((t for t in topics if _match(t.keys, key)), None)
-        (per_topic[topic.title][0] if topic else rest)[key] = value
-    loose = []
+        topic = _topic_of(topics, key, "keys")
+        (per_topic[topic.title] if topic else rest)[0][key] = value
+    for name, value in folder.extra.items():
+        topic = _topic_of(topics, name.rsplit(".", 1)[0], "keys")
+        (per_topic[topic.title] if topic else rest)[1][name] = value
     for path in folder.figures:
-        topic = next((t for t in topics if _match(t.figures, path.stem)), None)
-        (per_topic[topic.title][1] if topic else loose).append(path)
-    return rest, loose, per_topic
+        topic = _topic_of(topics, path.stem, "figures")
+        (per_topic[topic.title] if topic else rest)[2].append(path)
+    return (*rest, per_topic)
+
+
+def _files(files: Mapping[str, Any], level: int) -> str:
+    return "".join(heading(level, f"From {name}") + view(data, level + 1) for name, data in files.items())
 
 
 def _captions(folder: OutputFolder, paths: Iterable) -> list:
@@ -97,17 +112,19 @@ def output_section(kind: str, folders: Sequence[OutputFolder]) -> str:
     spec = KIND_SECTIONS[kind]
     parts = [heading(2, spec.title)]
     for folder in folders:
-        rest, loose, per_topic = _split(folder, spec.topics)
+        entries, files, loose, per_topic = _split(folder, spec.topics)
         parts.append(heading(3, folder.label))
         parts.append(note(f"From {folder.json_name}, written {folder.written:%Y-%m-%d %H:%M} UTC, "
                           f"{len(folder.figures)} figure(s)."))
-        if rest:
-            parts.append(heading(4, "Settings and results") + view(rest, 5))
+        if entries:
+            parts.append(heading(4, "Settings and results") + view(entries, 5))
         for topic in spec.topics:
-            entries, paths = per_topic[topic.title]
-            if entries or paths:
-                parts.append(heading(4, topic.title) + (view(entries, 5) if entries else "")
-                             + figures(_captions(folder, paths)))
+            topic_entries, topic_files, paths = per_topic[topic.title]
+            if topic_entries or topic_files or paths:
+                parts.append(heading(4, topic.title) + (view(topic_entries, 5) if topic_entries else "")
+                             + _files(topic_files, 5) + figures(_captions(folder, paths)))
+        if files:
+            parts.append(f"<details><summary>Other JSON files: {esc(', '.join(files))}</summary>{_files(files, 5)}</details>")
         if loose:
             parts.append(heading(4, "Further figures") + figures(_captions(folder, loose)))
     return f'<section id="sec-{kind}">{"".join(parts)}</section>'
@@ -188,6 +205,12 @@ def find_keys(data: Any, pattern: str, prefix: str = "") -> list[tuple[str, Any]
     return found
 
 
+def _search(folder: OutputFolder, pattern: str) -> list[tuple[str, Any]]:
+    """:func:`find_keys` in all JSON files of a folder; entries of other files named ``file: path``."""
+    return find_keys(folder.data, pattern) + [(f"{name}: {path}", value) for name, data in folder.extra.items()
+                                              for path, value in find_keys(data, pattern)]
+
+
 def package_version() -> str:
     """Installed damperlab version, or ``"unknown"`` when run from a bare source tree."""
     try:
@@ -204,15 +227,15 @@ def provenance_section(outputs: Sequence[OutputFolder], sets: Sequence[Parameter
                "Python": f"{platform.python_version()} on {platform.system()} {platform.machine()}"}
     rows = []
     for o in outputs:
-        versions = sorted({str(v) for _, v in find_keys(o.data, r"^damperlab_version$")})
-        hashes = sorted({str(v) for _, v in find_keys(o.data, r"parameter_hash")})
+        versions = sorted({str(v) for _, v in _search(o, r"^damperlab_version$")})
+        hashes = sorted({str(v) for _, v in _search(o, r"parameter_hash")})
         rows.append((o.label, o.kind, f"{o.written:%Y-%m-%d %H:%M:%S} UTC", ", ".join(versions) or "—",
                      ", ".join(hashes) or "—"))
-    seeds = [(o.label, path, value) for o in outputs for path, value in find_keys(o.data, r"seed")]
+    seeds = [(o.label, path, value) for o in outputs for path, value in _search(o, r"seed")]
     seeds += [(f"parameter set {s.hash}", path, value) for s in sets
               for path, value in flatten(s.parameters).items() if _match(r"seed", path.rsplit(".", 1)[-1])]
     commands = [("report", c) for c in command_lines]
-    commands += [(o.label, format_value(v)) for o in outputs for _, v in find_keys(o.data, r"^(command|argv)")]
+    commands += [(o.label, format_value(v)) for o in outputs for _, v in _search(o, r"^(command|argv)")]
     parts = [heading(2, "Provenance"), table(("item", "value"), general.items()),
              heading(3, "Outputs"), table(("folder", "kind", "written", "damperlab version", "parameter hash"), rows),
              heading(3, "Parameter sets"),

@@ -1,0 +1,170 @@
+"""Figures of a calibration: PSD before/after (paper Fig. 2), time overlay (Fig. 3), trajectories, correlation.
+
+Each function takes a :class:`damperlab.calibration.CalibrationResult` (fresh or loaded with
+``CalibrationResult.load``) and returns a :class:`matplotlib.figure.Figure` built without
+pyplot (the caller's backend is never switched; PNG files are rendered by Agg);
+:func:`calibration_figures` writes them all. Titles of figures made from
+virtual-rig data say "synthetic".
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+MEASURED = "#222222"
+START = "#2471a3"
+ESTIMATE = "#c0392b"
+METHOD_COLOURS = {"lm": "#c0392b", "gd": "#2471a3", "nm": "#27ae60"}
+
+
+def _figure(width: float, height: float):
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=(width, height), layout="constrained")
+
+
+def _data_label(result) -> str:
+    return "synthetic data (virtual rig)" if result.synthetic else "measured data"
+
+
+def _label(free) -> str:
+    unit = "log10 " if free.transform == "log10" else ""
+    return f"{free.name} [{free.unit}]" + (f" ({unit.strip()} scale)" if unit else "")
+
+
+def psd_figure(result):
+    """Measured vs model rod-acceleration PSD before and after calibration (paper Fig. 2).
+
+    Top: the PSDs [(m/s^2)^2/Hz] on a log scale; bottom: the eq. 19 residual
+    log10(measured/model) per bin at the start and at the estimate.
+    """
+    fig = _figure(8.0, 6.0)
+    top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=[3, 1.3])
+    f = result.frequencies
+    fit = result.fit
+    top.semilogy(f, result.spectra["measured"], color=MEASURED, lw=1.6, label=_data_label(result))
+    top.semilogy(f, result.spectra["start"], color=START, lw=1.1, ls="--",
+                 label=f"model, a-priori start (r = {fit['pearson_start']:.4f})")
+    top.semilogy(f, result.spectra["estimate"], color=ESTIMATE, lw=1.1,
+                 label=f"model, calibrated ({result.method}, r = {fit['pearson']:.4f})")
+    top.set_ylabel("rod acceleration PSD [(m/s²)²/Hz]")
+    top.legend(fontsize=8)
+    top.grid(True, which="both", alpha=0.3)
+    top.set_title(f"Rod acceleration spectrum, model vs {_data_label(result)}")
+    log_measured = np.log10(result.spectra["measured"])
+    for key, colour, label in (("start", START, "start"), ("estimate", ESTIMATE, "calibrated")):
+        bottom.plot(f, log_measured - np.log10(result.spectra[key]), color=colour, lw=1.0, label=label)
+    bottom.axhline(0.0, color=MEASURED, lw=0.6)
+    bottom.set_xlabel("frequency [Hz]")
+    bottom.set_ylabel("ε = log10(meas/model) [-]")
+    bottom.legend(fontsize=8)
+    bottom.grid(True, alpha=0.3)
+    return fig
+
+
+def time_figure(result, window: tuple[float, float] | None = None):
+    """Rod acceleration in the time domain: measured vs calibrated model (paper Fig. 3).
+
+    Parameters
+    ----------
+    result : CalibrationResult
+        The calibration.
+    window : tuple of float, optional
+        Time span shown [s]; default the 0.25 s that follow the discarded start.
+    """
+    start = float(result.problem.get("discard", 0.0))
+    t0, t1 = window if window is not None else (start, start + 0.25)
+    keep = (result.time >= t0) & (result.time <= t1)
+    t = result.time[keep]
+    fig = _figure(9.0, 4.0)
+    ax = fig.subplots()
+    ax.plot(t, result.signals["measured"][keep], color=MEASURED, lw=1.4, label=_data_label(result))
+    ax.plot(t, result.signals["start"][keep], color=START, lw=0.9, ls="--", label="model, a-priori start")
+    ax.plot(t, result.signals["estimate"][keep], color=ESTIMATE, lw=0.9, label=f"model, calibrated ({result.method})")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("rod acceleration [m/s²]")
+    ax.set_title(f"Rod acceleration, model vs {_data_label(result)}")
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    return fig
+
+
+def trajectory_figure(result):
+    """Parameter values and cost per iteration, for every method run (the paper's convergence plots).
+
+    One panel per free parameter (log scale for log10-transformed ones; the true value dashed
+    when known) and one for the cost Σε² (log scale).
+    """
+    n = len(result.free)
+    cols = min(3, n + 1)
+    rows = -(-(n + 1) // cols)
+    fig = _figure(4.0 * cols, 3.0 * rows)
+    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    for method, history in result.histories.items():
+        colour = METHOD_COLOURS.get(method, MEASURED)
+        index = [h["index"] for h in history]
+        for ax, free in zip(axes, result.free):
+            ax.plot(index, [h["values"][free.path] for h in history], marker="o", ms=3, color=colour, label=method)
+        axes[n].plot(index, [max(h["cost"], 1e-300) for h in history], marker="o", ms=3, color=colour, label=method)
+    for ax, free in zip(axes, result.free):
+        if free.transform == "log10":
+            ax.set_yscale("log")
+        if result.truth and free.path in result.truth:
+            ax.axhline(result.truth[free.path], color=MEASURED, ls=":", lw=1.0, label="truth")
+        ax.set_title(free.path, fontsize=9)
+        ax.set_xlabel("iteration [-]")
+        ax.set_ylabel(_label(free))
+        ax.grid(True, alpha=0.3)
+    axes[n].set_yscale("log")
+    axes[n].set_title("cost", fontsize=9)
+    axes[n].set_xlabel("iteration [-]")
+    axes[n].set_ylabel("Σ ε² [-]")
+    axes[n].grid(True, which="both", alpha=0.3)
+    axes[n].legend(fontsize=8)
+    for ax in axes[n + 1:]:
+        ax.set_visible(False)
+    fig.suptitle(f"Convergence of the calibration ({_data_label(result)})")
+    return fig
+
+
+def correlation_figure(result):
+    """Heat map of the parameter correlation matrix at the estimate, values written in the cells."""
+    corr = np.asarray(result.uncertainty.correlation, dtype=float)
+    names = [free.name + ("" if ok else " (not identifiable)")
+             for free, ok in zip(result.free, result.uncertainty.identifiable)]
+    fig = _figure(1.6 + 1.3 * len(names), 1.2 + 1.1 * len(names))
+    ax = fig.subplots()
+    image = ax.imshow(np.nan_to_num(corr), cmap="RdBu_r", vmin=-1.0, vmax=1.0)
+    for i in range(len(names)):
+        for j in range(len(names)):
+            text = "n/a" if not np.isfinite(corr[i, j]) else f"{corr[i, j]:+.2f}"
+            ax.text(j, i, text, ha="center", va="center", fontsize=8)
+    ax.set_xticks(range(len(names)), names, rotation=30, ha="right", fontsize=8)
+    ax.set_yticks(range(len(names)), names, fontsize=8)
+    fig.colorbar(image, ax=ax, label="correlation coefficient [-]")
+    ax.set_title(f"Parameter correlation at the estimate ({'synthetic' if result.synthetic else 'measured'})",
+                 fontsize=9)
+    return fig
+
+
+def calibration_figures(result, directory, *, dpi: int = 120) -> list[Path]:
+    """Write the four figures as PNG into ``directory``; return their paths.
+
+    Files: ``calibration_psd.png`` (Fig. 2), ``calibration_time.png`` (Fig. 3),
+    ``calibration_trajectories.png``, ``calibration_correlation.png``.
+    """
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, make in (("psd", psd_figure), ("time", time_figure), ("trajectories", trajectory_figure),
+                       ("correlation", correlation_figure)):
+        fig = make(result)
+        path = directory / f"calibration_{name}.png"
+        fig.savefig(path, dpi=dpi)
+        paths.append(path)
+    return paths
+
+
+__all__ = ["calibration_figures", "correlation_figure", "psd_figure", "time_figure", "trajectory_figure"]

@@ -215,6 +215,7 @@ def test_dyno_files_together_and_saved(dyno, tmp_path):
     from_csv, from_result = load_target(paths["points_csv"]), FVTarget.from_result(r)
     np.testing.assert_allclose(from_csv.rebound_force, from_result.rebound_force)
     np.testing.assert_allclose(from_csv.compression_velocity, from_result.compression_velocity)
+    np.testing.assert_allclose(from_csv.amplitude, r["amplitude"])  # the dyno's stroke, 18.6 mm
     assert from_csv.gas_force == pytest.approx(from_result.gas_force)
 
 
@@ -233,6 +234,8 @@ def test_programme_presets_and_files(tmp_path):
         load_programme(tmp_path / "bad.toml")
     with pytest.raises(InputError, match="presets"):
         load_programme("defalt")
+    with pytest.raises(InputError, match="2 amplitudes for 1 velocities"):
+        FVProgramme(velocities=(0.1,), amplitude=(0.01, 0.02))
 
 
 def test_specification_files_in_units_and_signs(tmp_path):

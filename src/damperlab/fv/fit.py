@@ -116,14 +116,15 @@ class FVFit:
     initial_rows, rows : list of dict
         :func:`compare_to_target` before and after.
     success : bool
-        SciPy's ``success``; ``status``, ``message``, ``nfev`` and ``cost`` (½Σr²) are SciPy's too.
+        SciPy's ``success``; ``status``, ``message``, ``nfev`` (function evaluations without
+        those of the finite-difference Jacobian) and ``cost`` (½Σr²) are SciPy's too.
     failed_evaluations : int
         Trial simulations that failed (their residuals were set to ``FAILED_RESIDUAL``).
     correlation : ndarray
         Correlation of the fitted unknowns from the Jacobian at the optimum, (JᵀJ)⁻¹
         normalised; |ρ| near 1 means the target cannot tell those parameters apart.
     history : list of float
-        Cost ½Σr² of every evaluation, in order.
+        Cost ½Σr² of every F–v evaluation (Jacobian ones included), in order.
     convention : str
         Convention of the tables and files.
     """
@@ -158,6 +159,11 @@ class FVFit:
                 for v, lo, hi, s in zip(self.values, self.lower, self.upper, span)]
 
     @property
+    def evaluations(self) -> int:
+        """F–v evaluations done, the Jacobian's included (each one simulation per ladder point)."""
+        return len(self.history)
+
+    @property
     def all_inside(self) -> bool:
         """True if every compared point of the fitted F–v lies inside the tolerance band."""
         return all(row["inside"] for row in self.rows)
@@ -179,7 +185,7 @@ class FVFit:
     def summary(self) -> str:
         """Fitted values and the per-point comparison as text."""
         lines = [f"F-v fit to {self.target.name!r}: {'converged' if self.success else 'NOT converged'} "
-                 f"({self.message}); {self.nfev} evaluations, cost {self.cost:.4g}"
+                 f"({self.message}); {self.evaluations} F-v evaluations, cost {self.cost:.4g}"
                  + (f", {self.failed_evaluations} failed simulations" if self.failed_evaluations else "")]
         for name, x0, x, bound in zip(self.names, self.initial, self.values, self.at_bound):
             lines.append(f"  {name:<45} {x0:12.5g} -> {x:12.5g}" + ("  (at a bound)" if bound else ""))
@@ -202,7 +208,7 @@ class FVFit:
                                for n, a, b, lo, hi, ab in zip(self.names, self.initial, self.values, self.lower,
                                                               self.upper, self.at_bound)],
                 "success": self.success, "status": self.status, "message": self.message, "nfev": self.nfev,
-                "cost": self.cost, "failed_evaluations": self.failed_evaluations,
+                "cost": self.cost, "evaluations": self.evaluations, "failed_evaluations": self.failed_evaluations,
                 "correlation": self.correlation.tolist(), "history": list(self.history),
                 "all_inside": self.all_inside, "points": self.table(),
                 "parameter_hash": parameter_hash(self.parameters)}
@@ -234,7 +240,7 @@ class FVFit:
 
 def fit_fv(target: FVTarget, parameters: Parameters | None = None, free: Sequence[str] = DEFAULT_FREE, *,
            programme: FVProgramme | str | None = None, bounds: Mapping[str, tuple[float, float]] | None = None,
-           initial: Mapping[str, float] | None = None, max_nfev: int = 80, xtol: float = 1e-6,
+           initial: Mapping[str, float] | None = None, max_nfev: int = 40, xtol: float = 1e-6,
            ftol: float = 1e-8, convention: str = REBOUND_POSITIVE, progress=None) -> FVFit:
     """Calibrate valve flow scales (and gas pressure, friction) to a target peak F–v curve.
 
@@ -258,13 +264,15 @@ def fit_fv(target: FVTarget, parameters: Parameters | None = None, free: Sequenc
     initial : mapping, optional
         ``{name or path: start value}``; default the values in ``parameters``.
     max_nfev : int
-        Most F–v evaluations (each one simulation per ladder point).
+        Most function evaluations of :func:`scipy.optimize.least_squares` (its
+        finite-difference Jacobian adds one F–v evaluation per unknown and iteration).
     xtol, ftol : float
         Tolerances of :func:`scipy.optimize.least_squares`.
     convention : str
         Sign convention of the reported tables.
     progress : callable, optional
-        ``progress(evaluations, max_nfev)`` after each evaluation.
+        ``progress(evaluations, bound)`` after each F–v evaluation, ``bound`` =
+        ``max_nfev·(1 + number of unknowns)`` an upper bound of the total.
 
     Returns
     -------
@@ -322,7 +330,7 @@ def fit_fv(target: FVTarget, parameters: Parameters | None = None, free: Sequenc
             res = np.full(n_residuals, FAILED_RESIDUAL)
         history.append(0.5 * float(res @ res))
         if progress is not None:
-            progress(len(history), max_nfev)
+            progress(len(history), max_nfev * (1 + len(names)))
         return res
 
     z0 = x_initial / reference

@@ -320,8 +320,8 @@ def _read_csv(path: Path, relative_tolerance: float, minimum_tolerance: float) -
             raise InputError(f"{path}: column {name!r}: unreadable value ({exc})") from None
         if kind == "tolerance" and unit == "%":
             return ("relative", [v / 100.0 for v in values])
-        factor = units.factor(kind if kind != "tolerance" else "force", unit or ("m/s" if kind == "velocity" else "N"),
-                              f"{path}, column {name!r}")
+        kind = "force" if kind == "tolerance" else kind
+        factor = units.factor(kind, unit or {"velocity": "m/s", "length": "m"}.get(kind, "N"), f"{path}, column {name!r}")
         return [factor * v for v in values]
 
     rebound = column("rebound_force", "force")

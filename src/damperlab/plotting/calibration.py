@@ -125,7 +125,7 @@ def trajectory_figure(result):
     axes[n].legend(fontsize=8)
     for ax in axes[n + 1:]:
         ax.set_visible(False)
-    fig.suptitle(f"Convergence of the calibration ({_data_label(result)})")
+    fig.suptitle(f"Convergence of the calibration, {_data_label(result)}")
     return fig
 
 
@@ -134,18 +134,18 @@ def correlation_figure(result):
     corr = np.asarray(result.uncertainty.correlation, dtype=float)
     names = [free.name + ("" if ok else " (not identifiable)")
              for free, ok in zip(result.free, result.uncertainty.identifiable)]
-    fig = _figure(1.6 + 1.3 * len(names), 1.2 + 1.1 * len(names))
+    fig = _figure(3.0 + 1.3 * len(names), 1.5 + 1.1 * len(names))
     ax = fig.subplots()
     image = ax.imshow(np.nan_to_num(corr), cmap="RdBu_r", vmin=-1.0, vmax=1.0)
     for i in range(len(names)):
         for j in range(len(names)):
-            text = "n/a" if not np.isfinite(corr[i, j]) else f"{corr[i, j]:+.2f}"
-            ax.text(j, i, text, ha="center", va="center", fontsize=8)
+            finite = np.isfinite(corr[i, j])
+            ax.text(j, i, f"{corr[i, j]:+.2f}" if finite else "n/a", ha="center", va="center", fontsize=8,
+                    color="white" if finite and abs(corr[i, j]) > 0.6 else "black")
     ax.set_xticks(range(len(names)), names, rotation=30, ha="right", fontsize=8)
     ax.set_yticks(range(len(names)), names, fontsize=8)
     fig.colorbar(image, ax=ax, label="correlation coefficient [-]")
-    ax.set_title(f"Parameter correlation at the estimate ({'synthetic' if result.synthetic else 'measured'})",
-                 fontsize=9)
+    fig.suptitle(f"Parameter correlation at the estimate, {_data_label(result)}", fontsize=9)
     return fig
 
 

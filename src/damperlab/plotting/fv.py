@@ -190,7 +190,7 @@ def fit_figure(fit):
     ax_dev.grid(axis="x", alpha=0.3)
     ax_dev.set_title("deviation per point")
     state = "converged" if fit.success else "not converged"
-    fig.suptitle(f"F-v fit to {fit.target.name} ({state}, {fit.nfev} evaluations); sign convention {fit.convention}")
+    fig.suptitle(f"F-v fit to {fit.target.name} ({state}, {fit.evaluations} F-v evaluations); sign convention {fit.convention}")
     return fig
 
 

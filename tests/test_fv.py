@@ -264,9 +264,9 @@ def test_specification_files_in_units_and_signs(tmp_path):
 def test_fit_recovers_known_valve_scale_factors(tmp_path):
     """Four flow scales from a simulated target (quick programme, 5 points, both directions).
 
-    Truth (1.2, 0.85, 1.15, 0.9), start 1. Measured: recovered within 0.1, 0.2, 0.2 and 1 %
-    (base intake is the least identifiable: correlation −0.89 with piston rebound) in about
-    45 evaluations.
+    Truth (1.2, 0.85, 1.15, 0.9), start 1. Measured: recovered within 0.04, 0.25, 0.15 and
+    0.9 % (base intake is the least identifiable: correlation −0.89 with piston rebound) in
+    33 F–v evaluations.
     """
     p = dl.default_parameters()
     names = [f"damper.valves.{v}.flow_scale" for v in

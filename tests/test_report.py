@@ -94,7 +94,7 @@ def make_fv(folder: Path) -> None:
     folder.mkdir()
     point = {"dims": ["point"], "units": "N"}
     write_json(folder / "fv.json", {
-        "format": "damperlab-fv", "version": 1, "attrs": {"convention": "rebound_positive", "kind": "model"},
+        "format": "damperlab-fv", "version": 1, "attrs": {"convention": "rebound-positive", "kind": "model"},
         "coords": {"point": [0, 1, 2]},
         "variables": {"nominal_velocity": {"dims": ["point"], "units": "m/s", "values": [0.05, 0.26, 1.0]},
                       "rebound_force": {**point, "values": [310.0, 980.0, 2150.0]},
@@ -240,7 +240,7 @@ def test_parameters_show_sources_and_changes(full_report):
     changed = [cells for cells, classes in page.rows if "changed" in classes]
     # path, value, paper's value, unit, source in the tables of changes
     assert ["damper.topmount.damping", "50", "44.75", "N s/m", "file calibrated.toml"] in changed  # calibrated
-    assert ["test.duration", "1", "10", "s", "file result.nc"] in changed  # the simulate run's --set
+    assert ["test.duration", "1", "10", "s", "command line --set"] in changed  # the simulate run's --set
     # the full tables (path, value, unit, source): three sets, the changed rows highlighted
     full = [(cells, classes) for cells, classes in rows_starting(page, "test.duration") if len(cells) == 4]
     assert [(cells[1], "changed" in classes) for cells, classes in full] == [("10", False), ("1", True), ("10", False)]

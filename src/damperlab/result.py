@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -75,6 +76,7 @@ class SimulationResult:
         data = {name: ("time", values, {"units": self.units[name]}) for name, values in self.signals.items()}
         attrs = {k: (json.dumps(v) if isinstance(v, (dict, list, tuple)) else v) for k, v in self.attrs.items()}
         attrs["parameters"] = json.dumps(to_dict(self.parameters))
+        attrs["parameter_sources"] = json.dumps(dict(self.parameters.sources))
         attrs["parameter_set"] = self.parameters.name
         attrs["parameter_hash"] = parameter_hash(self.parameters)
         return xr.Dataset(data, coords={"time": ("time", self.time, {"units": "s"})}, attrs=attrs)
@@ -100,6 +102,8 @@ class SimulationResult:
             attrs = dict(ds.attrs)
             params = parameters_from_dict(json.loads(attrs.pop("parameters")), origin=f"file {path.name}",
                                           name=attrs.pop("parameter_set", None))
+            if "parameter_sources" in attrs:
+                params = dataclasses.replace(params, sources=json.loads(attrs.pop("parameter_sources")))
             signals = {name: ds[name].values for name in ds.data_vars}
             units = {name: ds[name].attrs.get("units", "") for name in ds.data_vars}
             return cls(ds["time"].values, signals, units, params, _decode(attrs))

@@ -15,7 +15,7 @@ from .evaluation import Evaluator, ModelPool
 from .optimisers import METHODS, MethodRun, compare, run_method, start_points
 from .problem import CalibrationProblem, pearson
 from .result import CalibrationResult
-from .uncertainty import MIN_EFFECT, parameter_uncertainty
+from .uncertainty import COVARIANCES, MIN_EFFECT, parameter_uncertainty
 
 
 def calibrate(measurement, parameters: Parameters | None = None, free=None, method: str = "lm",
@@ -24,8 +24,8 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
               drive_channel: str | None = None,
               workers: int | None = None, max_iterations: int | None = None, xtol: float = 1e-4,
               ftol: float = 1e-3, gtol: float = 1e-8, fd_step: float = 1e-4, substeps: int = 4,
-              newton_tol: float = 1e-7, level: float = 0.95, min_effect: float = MIN_EFFECT,
-              progress=None) -> CalibrationResult:
+              newton_tol: float = 1e-7, level: float = 0.95, covariance: str = "robust",
+              min_effect: float = MIN_EFFECT, progress=None) -> CalibrationResult:
     """Adjust free parameters so that the model's rod-acceleration PSD matches the measured one.
 
     The measured displacement is replayed through the model; the residual is eq. 19, log10 of
@@ -72,6 +72,10 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
         Solver settings of every model run.
     level : float
         Confidence level of the intervals.
+    covariance : {"robust", "classical"}
+        The heteroscedasticity-consistent (HC3) sandwich, or σ²(JᵀJ)⁻¹ (see
+        :mod:`~damperlab.calibration.uncertainty`: with sensor noise the classical intervals
+        are too narrow).
     min_effect : float
         Whole-range effect on the log10 PSD [rms] below which a parameter is flagged.
     progress : callable, optional
@@ -97,6 +101,10 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
     """
     if method not in (*METHODS, "compare"):
         raise InputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)} or compare")
+    if covariance not in COVARIANCES:
+        raise InputError(f"covariance must be one of {', '.join(COVARIANCES)}, got {covariance!r}")
+    if not 0 < level < 1:
+        raise InputError(f"confidence level must lie in (0, 1), got {level!r}")
     if not isinstance(measurement, Measurement):
         measurement = read_measurement(measurement)
     problem = CalibrationProblem(measurement, parameters, free, band=band, discard=discard, fade_in=fade_in,
@@ -119,7 +127,8 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
             raise SimulationError(f"model run at the {label} failed: {error}")
     (start_log, start_signal), (final_log, final_signal) = (outcome[0] for outcome in outcomes)
     residual = problem.residual_of(final_log)
-    uncertainty = parameter_uncertainty(jacobian, residual, problem.free, best.u, level=level, min_effect=min_effect)
+    uncertainty = parameter_uncertainty(jacobian, residual, problem.free, best.u, level=level,
+                                        covariance=covariance, min_effect=min_effect)
     calibrated = problem.parameters_at(best.u, source=f"calibrated ({best.method}) to "
                                                       f"{measurement.metadata.get('source', 'a measurement')}")
     calibrated = dataclasses.replace(calibrated, name=f"{problem.parameters.name}-calibrated")

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import SimulationError
+from ..errors import InputError, SimulationError
 from .problem import CalibrationProblem
 
 _worker_model = None  # the ModelSpectrum of a worker process, set by its pool initializer
@@ -73,8 +73,10 @@ class ModelPool:
     """
 
     def __init__(self, problem: CalibrationProblem, workers: int | None = None):
+        if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+            raise InputError(f"workers must be a positive integer, got {workers!r}")
         self.model = problem.model
-        self.workers = max(1, int(workers if workers is not None else min(2, available_workers())))
+        self.workers = workers if workers is not None else min(2, available_workers())
         self._pool: ProcessPoolExecutor | None = None
 
     def map(self, tasks: list[dict], full: bool = False) -> list[tuple]:

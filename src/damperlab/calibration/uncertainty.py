@@ -1,17 +1,25 @@
 """Parameter uncertainty at the optimum from the Jacobian, and which parameters the data identify.
 
 Linearised nonlinear least squares: with J = ∂ε/∂u at the estimate (m bins × n parameters,
-unit coordinates u, :mod:`damperlab.calibration.free`) and the residual ε,
+unit coordinates u, :mod:`damperlab.calibration.free`) and the residual ε, the classical
 
     σ² = εᵀε / (m − n),        Cov(u) = σ² (JᵀJ)⁻¹        (by the SVD of J),
+
+or (the default, ``covariance="robust"``) the HC3 sandwich that lets each bin have its own
+residual variance, Cov(u) = (JᵀJ)⁻¹ [Σ_k J_kᵀ J_k ε_k² / (1 − h_k)²] (JᵀJ)⁻¹,
 
 mapped to the transformed coordinates T = value or log10(value) by the constant factor
 T(upper) − T(lower). Intervals are T̂ ± t(m − n)·se(T), mapped back to the parameter's unit
 (so they are asymmetric for log10 parameters). The correlation matrix is that of Cov(u).
+Directions in which J is singular give infinite standard errors.
 
-Caveat: the residuals of neighbouring Welch bins are correlated (Hamming window, 50 %
-overlap), and the model is linearised; the intervals are therefore indicative and tend to be
-optimistic. They are the paper's kind of evidence, not a full uncertainty analysis.
+Why robust by default: the classical form assumes one residual variance for all bins. With
+sensor noise that is false: noise dominates the log-PSD residual where the spectrum is low
+(high frequencies) and is negligible in the drive band. A linearised Monte Carlo on 3 s
+synthetic records (300 noise seeds, c_TM and ζ_v free, 0.02 and 0.05 m/s² rms noise) gave
+73–83 % coverage for the nominal 95 % classical intervals and 90–92 % for HC3. Adjacent
+Welch bins are also correlated (Hamming window, 50 % overlap), sensor noise biases the PSD
+upward where it is low, and the model is linearised: read the intervals as indicative.
 
 A parameter is flagged **not identifiable** if
 
@@ -30,7 +38,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats
 
+from ..errors import InputError
 from .free import FreeParameter
+
+COVARIANCES = ("classical", "robust")
 
 MIN_EFFECT = 0.01  # whole-range rms change of log10 PSD below which a parameter is flagged [-]
 MAX_RELATIVE_WIDTH = 1.0  # 95 % interval width / estimate above which a parameter is flagged [-]
@@ -54,6 +65,8 @@ class Uncertainty:
         Confidence interval [units].
     level : float
         Confidence level of the interval [-], e.g. 0.95.
+    covariance : str
+        ``"classical"`` or ``"robust"`` (see :func:`parameter_uncertainty`).
     sigma : float
         Residual standard deviation [log10 units].
     dof : int
@@ -76,6 +89,7 @@ class Uncertainty:
     lower: np.ndarray
     upper: np.ndarray
     level: float
+    covariance: str
     sigma: float
     dof: int
     correlation: np.ndarray
@@ -101,8 +115,9 @@ class Uncertainty:
         def plain(x):
             return [None if not np.isfinite(v) else float(v) for v in np.asarray(x, dtype=float).ravel()]
 
-        return {"level": self.level, "sigma": self.sigma, "dof": self.dof, "condition_number":
-                (self.condition_number if np.isfinite(self.condition_number) else None),
+        condition = self.condition_number
+        return {"level": self.level, "covariance": self.covariance, "sigma": self.sigma, "dof": self.dof,
+                "condition_number": condition if np.isfinite(condition) else None,
                 "singular_values": plain(self.singular_values),
                 "parameters": {path: {"estimate": float(self.estimate[i]),
                                       "standard_error_transformed": plain([self.standard_error[i]])[0],
@@ -115,7 +130,7 @@ class Uncertainty:
 
 
 def parameter_uncertainty(jacobian, residual, free: tuple[FreeParameter, ...], u, *, level: float = 0.95,
-                          min_effect: float = MIN_EFFECT) -> Uncertainty:
+                          covariance: str = "robust", min_effect: float = MIN_EFFECT) -> Uncertainty:
     """Linearised uncertainty and identifiability at the estimate (see the module notes).
 
     Parameters
@@ -130,6 +145,10 @@ def parameter_uncertainty(jacobian, residual, free: tuple[FreeParameter, ...], u
         Estimate in unit coordinates.
     level : float
         Confidence level, in (0, 1).
+    covariance : {"robust", "classical"}
+        ``"classical"``: σ²(JᵀJ)⁻¹. ``"robust"``: the heteroscedasticity-consistent sandwich
+        (JᵀJ)⁻¹ [Σ_k J_kᵀ J_k ε_k² / (1 − h_k)²] (JᵀJ)⁻¹ (HC3, h_k the leverage of bin k),
+        which lets the residual variance differ between bins (see the module notes).
     min_effect : float
         Whole-range rms effect on log10 PSD below which a parameter is flagged [-].
 
@@ -137,23 +156,32 @@ def parameter_uncertainty(jacobian, residual, free: tuple[FreeParameter, ...], u
     -------
     Uncertainty
     """
+    if covariance not in COVARIANCES:
+        raise InputError(f"covariance must be one of {', '.join(COVARIANCES)}, got {covariance!r}")
     J = np.asarray(jacobian, dtype=float)
     r = np.asarray(residual, dtype=float)
     u = np.asarray(u, dtype=float)
     m, n = J.shape
     dof = m - n
     sigma = float(np.sqrt(r @ r / dof))
-    _, s, vt = np.linalg.svd(J, full_matrices=False)
-    rank_ok = s > s[0] * 1e-12 if s[0] > 0 else np.zeros_like(s, dtype=bool)
-    inv_s2 = np.where(rank_ok, 1.0 / np.where(rank_ok, s, 1.0) ** 2, np.inf)
+    left, s, vt = np.linalg.svd(J, full_matrices=False)
+    determined = s > s[0] * 1e-12 if s[0] > 0 else np.zeros(n, dtype=bool)
     v = vt.T
-    with np.errstate(invalid="ignore"):
-        terms = np.where(v[:, None, :] * v[None, :, :] != 0, v[:, None, :] * v[None, :, :] * inv_s2, 0.0)
-    cov_u = sigma ** 2 * terms.sum(axis=2)
-    se_u = np.sqrt(np.diag(cov_u))
+    inverse = (v * np.where(determined, 1.0 / np.where(determined, s, 1.0) ** 2, 0.0)) @ v.T  # (JᵀJ)⁺
+    if covariance == "classical":
+        cov_u = sigma ** 2 * inverse
+    else:  # HC3: each bin's squared residual, inflated by its leverage h = diag(J (JᵀJ)⁺ Jᵀ)
+        leverage = np.sum(left[:, determined] ** 2, axis=1)
+        scores = J * (r / (1.0 - np.minimum(leverage, 1.0 - 1e-12)))[:, None]
+        cov_u = inverse @ (scores.T @ scores) @ inverse
+    variance = np.diag(cov_u).copy()
+    undetermined = np.any(np.abs(v[:, ~determined]) > 1e-12, axis=1)  # moves along a null direction of J
+    variance[undetermined] = np.inf
+    se_u = np.sqrt(variance)
     with np.errstate(invalid="ignore", divide="ignore"):
         correlation = cov_u / np.outer(se_u, se_u)
-    correlation[~np.isfinite(correlation)] = np.nan
+    correlation[undetermined, :] = np.nan
+    correlation[:, undetermined] = np.nan
     np.fill_diagonal(correlation, 1.0)
     span = np.array([f.span for f in free])
     t_hat = np.array([float(f.transformed(f.from_unit(x))) for f, x in zip(free, u)])
@@ -182,8 +210,8 @@ def parameter_uncertainty(jacobian, residual, free: tuple[FreeParameter, ...], u
             if j != i and np.isfinite(correlation[i, j]) and abs(correlation[i, j]) > STRONG_CORRELATION:
                 notes.append(f"strongly correlated with {free[j].path} (r = {correlation[i, j]:+.3f})")
         reasons.append(tuple(notes))
-    return Uncertainty(tuple(f.path for f in free), estimate, se_t, lower, upper, float(level), sigma, int(dof),
-                       correlation, s, effect, np.array(identifiable), tuple(reasons))
+    return Uncertainty(tuple(f.path for f in free), estimate, se_t, lower, upper, float(level), covariance, sigma,
+                       int(dof), correlation, s, effect, np.array(identifiable), tuple(reasons))
 
 
-__all__ = ["MAX_RELATIVE_WIDTH", "MIN_EFFECT", "Uncertainty", "parameter_uncertainty"]
+__all__ = ["COVARIANCES", "MAX_RELATIVE_WIDTH", "MIN_EFFECT", "Uncertainty", "parameter_uncertainty"]

@@ -164,7 +164,8 @@ class FVResult:
         for r in self.rows():
             lines.append(f"{r['rebound_velocity']:11.4f} {r['rebound_force']:10.1f} {r['compression_velocity']:11.4f} "
                          f"{r['compression_force']:10.1f} {r['gas_force']:8.1f} {r['energy']:8.3f} "
-                         f"{r['temperature']:7.1f} {int(r['n_cycles']):3d}/{int(r['n_cycles_found']):<2d}  {r['source']}")
+                         f"{r['temperature']:7.1f} {int(r['n_cycles']):3d}/{int(r['n_cycles_found']):<2d}  "
+                         f"{r['source']}")
         return "\n".join(lines)
 
     # ------------------------------------------------------------------ files

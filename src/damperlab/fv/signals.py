@@ -194,7 +194,8 @@ def find_reversals(x: np.ndarray, v: np.ndarray, threshold: float = DEFAULT_THRE
         kind.append(_reversal(x, v, lo, hi, signs[k] > 0))
     span = float(np.max(x) - np.min(x))
     top, bottom = float(np.max(x)), float(np.min(x))
-    # a record starting before a compression stroke (or ending after a rebound stroke) starts (ends) extended
+    # before the first excursion (after the last) the record is at a stroke end if it reaches the
+    # record's extreme there: the rig started (stopped) at rest, extended or compressed
     for lo, hi, is_extension in ((0, starts[0] + 1, signs[0] < 0), (ends[-1], len(x), signs[-1] > 0)):
         if hi - lo < 2:
             continue

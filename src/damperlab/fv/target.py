@@ -262,7 +262,8 @@ def _read_toml(path: Path, relative_tolerance: float, minimum_tolerance: float) 
         raise InputError(f"{path}: not valid TOML: {exc}") from None
     unknown = set(data) - _TOML_KEYS
     if unknown:
-        raise InputError(f"{path}: unknown key(s) {', '.join(sorted(unknown))} (known: {', '.join(sorted(_TOML_KEYS))})")
+        raise InputError(f"{path}: unknown key(s) {', '.join(sorted(unknown))} "
+                         f"(known: {', '.join(sorted(_TOML_KEYS))})")
     for key in ("velocity", "rebound_force", "compression_force"):
         if key not in data:
             raise InputError(f"{path}: missing {key!r}")
@@ -321,7 +322,8 @@ def _read_csv(path: Path, relative_tolerance: float, minimum_tolerance: float) -
         if kind == "tolerance" and unit == "%":
             return ("relative", [v / 100.0 for v in values])
         kind = "force" if kind == "tolerance" else kind
-        factor = units.factor(kind, unit or {"velocity": "m/s", "length": "m"}.get(kind, "N"), f"{path}, column {name!r}")
+        default_unit = {"velocity": "m/s", "length": "m"}.get(kind, "N")
+        factor = units.factor(kind, unit or default_unit, f"{path}, column {name!r}")
         return [factor * v for v in values]
 
     rebound = column("rebound_force", "force")

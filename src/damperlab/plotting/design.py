@@ -7,17 +7,12 @@ from pathlib import Path
 import numpy as np
 
 from ..spectra import welch_psd
-
-
-def _figure(width: float, height: float):
-    from matplotlib.figure import Figure
-
-    return Figure(figsize=(width, height), layout="constrained")
+from ._figure import new_figure
 
 
 def psd_before_after(nominal, optimised, bands, path: str | Path) -> Path:
     """Rod-acceleration PSD of the nominal and optimised designs with the objective's bands shaded."""
-    fig = _figure(7, 4)
+    fig = new_figure(7, 4)
     ax = fig.subplots()
     for result, label in ((nominal, "nominal design"), (optimised, "optimised design")):
         f, psd = welch_psd(result["rod_acceleration"], result.sample_rate)
@@ -36,7 +31,7 @@ def psd_before_after(nominal, optimised, bands, path: str | Path) -> Path:
 
 def pareto(summary: dict, path: str | Path) -> Path:
     """Every evaluated design: vibration change [dB] vs F–v deviation (>1 = outside the band)."""
-    fig = _figure(6, 4.5)
+    fig = new_figure(6, 4.5)
     ax = fig.subplots()
     front = summary["pareto_front"]
     ax.plot([p["fv_deviation"] for p in front], [p["objective_dB"] for p in front], "o-", color="C3",
@@ -55,7 +50,7 @@ def pareto(summary: dict, path: str | Path) -> Path:
 
 def convergence(summary: dict, path: str | Path) -> Path:
     """Best penalised objective per generation of the differential evolution."""
-    fig = _figure(6, 3.5)
+    fig = new_figure(6, 3.5)
     ax = fig.subplots()
     gens = [h["generation"] for h in summary["history"]]
     ax.plot(gens, [h["best_penalised_dB"] for h in summary["history"]], "o-")

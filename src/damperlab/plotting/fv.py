@@ -13,17 +13,12 @@ from typing import Sequence
 
 import numpy as np
 
-from .sensitivity import save_figure
+from ._figure import new_figure, save_figure
+
 
 REBOUND_COLOUR = "#c0392b"
 COMPRESSION_COLOUR = "#2471a3"
 _AXIS = {"rebound-positive": ("extension +", "rebound +"), "compression-positive": ("compression +", "compression +")}
-
-
-def _figure(width: float, height: float):
-    from matplotlib.figure import Figure
-
-    return Figure(figsize=(width, height), layout="constrained")
 
 
 def _labels(convention: str) -> tuple[str, str, str]:
@@ -79,7 +74,7 @@ def fv_curve(result, target=None):
         Left: force vs velocity loops (thin: every cycle, thick: averaged) with the peak
         rebound and compression points; right: peak force vs peak velocity of each direction.
     """
-    fig = _figure(11, 4.6)
+    fig = new_figure(11, 4.6)
     ax_loop, ax_peak = fig.subplots(1, 2)
     vlabel, flabel, _ = _labels(result.convention)
     colours = _colours(result.n_points)
@@ -124,7 +119,7 @@ def work_diagram(result):
     matplotlib.figure.Figure
         Averaged loop of each point (thin: every cycle) about the mean stroke.
     """
-    fig = _figure(7, 5)
+    fig = new_figure(7, 5)
     ax = fig.subplots()
     _, flabel, xlabel = _labels(result.convention)
     used = result["cycle_used"] > 0
@@ -155,7 +150,7 @@ def fit_figure(fit):
     -------
     matplotlib.figure.Figure
     """
-    fig = _figure(11, 4.6)
+    fig = new_figure(11, 4.6)
     ax, ax_dev = fig.subplots(1, 2, width_ratios=(3, 2))
     vlabel, flabel, _ = _labels(fit.convention)
     _target_band(ax, fit.target, fit.convention)
@@ -190,7 +185,8 @@ def fit_figure(fit):
     ax_dev.grid(axis="x", alpha=0.3)
     ax_dev.set_title("deviation per point")
     state = "converged" if fit.success else "not converged"
-    fig.suptitle(f"F-v fit to {fit.target.name} ({state}, {fit.evaluations} F-v evaluations); sign convention {fit.convention}")
+    fig.suptitle(f"F-v fit to {fit.target.name} ({state}, {fit.evaluations} F-v evaluations); "
+                 f"sign convention {fit.convention}")
     return fig
 
 

@@ -15,15 +15,10 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import InputError
+from ._figure import new_figure, save_figure
 
 RAISES = "#c0392b"   # red: increasing the factor raises the vibration
 LOWERS = "#2471a3"   # blue: increasing the factor lowers it
-
-
-def _figure(width: float, height: float):
-    from matplotlib.figure import Figure
-
-    return Figure(figsize=(width, height), layout="constrained")
 
 
 def _grid(n: int, columns: int = 3) -> tuple[int, int]:
@@ -66,7 +61,7 @@ def pareto_chart(result, range_name: str, bands: Sequence[str] | None = None):
     _check_range(result, range_name)
     bands = list(bands or result.bands)
     rows, cols = _grid(len(bands))
-    fig = _figure(4.2 * cols, 0.35 * len(result.dataset["factor"]) * rows + 1.6 * rows)
+    fig = new_figure(4.2 * cols, 0.35 * len(result.dataset["factor"]) * rows + 1.6 * rows)
     axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
     for ax, band in zip(axes, bands):
         ranking = result.ranking(range_name, band)[::-1]  # largest at the top
@@ -103,7 +98,7 @@ def contributor_map(result, range_name: str):
     ds = ds.sel(factor=ds["in_range"].values)
     f = ds["frequency"].values
     edges = np.concatenate([[f[0] - (f[1] - f[0]) / 2], (f[:-1] + f[1:]) / 2, [f[-1] + (f[-1] - f[-2]) / 2]])
-    fig = _figure(10.0, 1.2 + 0.4 * ds.sizes["factor"])
+    fig = new_figure(10.0, 1.2 + 0.4 * ds.sizes["factor"])
     ax = fig.subplots()
     mesh = ax.pcolormesh(edges, np.arange(ds.sizes["factor"] + 1), 100.0 * ds["weight"].values,
                          cmap="RdBu_r", vmin=-100, vmax=100)
@@ -146,7 +141,7 @@ def psd_overlays(result, range_name: str, top: int = 3, band: str | None = None)
         raise InputError(f"range {range_name!r}: no factor with results to show")
     lo, hi = float(ds["range_min"].sel(range=range_name)), float(ds["range_max"].sel(range=range_name))
     unit = ds.attrs["unit"]
-    fig = _figure(4.5 * len(chosen), 3.8)
+    fig = new_figure(4.5 * len(chosen), 3.8)
     axes = np.atleast_1d(fig.subplots(1, len(chosen), squeeze=False)).ravel()
     f = ds["frequency"].values
     for ax, row in zip(axes, chosen):
@@ -186,7 +181,7 @@ def tornado(result, range_name: str, bands: Sequence[str] | None = None):
     unit = ds.attrs["unit"]
     bands = list(bands or result.bands)
     rows, cols = _grid(len(bands))
-    fig = _figure(4.2 * cols, 0.35 * len(ds["factor"]) * rows + 1.6 * rows)
+    fig = new_figure(4.2 * cols, 0.35 * len(ds["factor"]) * rows + 1.6 * rows)
     axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
     for ax, band in zip(axes, bands):
         ranking = result.ranking(range_name, band)
@@ -222,7 +217,7 @@ def global_indices(result):
     bands = [str(b) for b in ds["band"].values]
     rows, cols = _grid(len(bands))
     n = ds.sizes["factor"]
-    fig = _figure(3.0 * cols + 2.5, (0.4 * n + 1.6) * rows)
+    fig = new_figure(3.0 * cols + 2.5, (0.4 * n + 1.6) * rows)
     axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False, sharey=True)).ravel()
     y = np.arange(n)
     labels = [str(v) for v in ds["factor_label"].values]
@@ -248,17 +243,6 @@ def global_indices(result):
     fig.suptitle(f"{name} of band rms {ds.attrs['signal']} ({int(ds.attrs['n_runs'])} runs, "
                  f"{int(ds.attrs['n_failed'])} failed)")
     return fig
-
-
-def save_figure(fig, stem: str | Path, formats: Sequence[str] = ("png", "svg"), dpi: int = 150) -> list[Path]:
-    """Save ``fig`` as ``stem.<format>`` for each format; returns the paths."""
-    paths = []
-    for fmt in formats:
-        path = Path(f"{stem}.{fmt}")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=dpi)
-        paths.append(path)
-    return paths
 
 
 def oat_figures(result, out_dir: str | Path, formats: Sequence[str] = ("png", "svg"), top: int = 3) -> list[Path]:

@@ -1,0 +1,90 @@
+"""``damperlab calibrate``: fit free parameters to a measured rod-acceleration spectrum (paper section 3).
+
+Writes into ``--out``: ``calibrated.toml`` (use it with ``--params`` in any command),
+``calibration.json`` (values, intervals, correlation, fit, method table, histories),
+``calibration_signals.nc`` and the figures ``calibration_*.png``; prints the summary.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..calibration import METHODS, calibrate
+from ..calibration.free import FreeParameter
+from ..calibration.uncertainty import COVARIANCES
+from ._common import add_parameter_options, output_dir, parameters_from_args
+from .synthesize import parse_assignments
+
+
+def register(subparsers) -> None:
+    """Add the ``calibrate`` command."""
+    parser = subparsers.add_parser(
+        "calibrate", help="calibrate the model to a measured (or synthetic) rod-acceleration spectrum",
+        description=__doc__.splitlines()[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("--measurement", metavar="FILE", required=True,
+                        help="measurement file (CSV, MAT, HDF5, netCDF, TDMS, RPC-III)")
+    parser.add_argument("--free", metavar="PATH[:LO:HI[:log]]", action="append", default=[],
+                        help="free parameter with bounds, e.g. damper.topmount.damping:0.5:50 or "
+                             "rig.actuator.leakage_area:1e-13:1e-9:log; a bare Table 3 path takes its Table 3 "
+                             "bounds (repeatable; default: the four Table 3 parameters)")
+    parser.add_argument("--method", choices=(*METHODS, "compare"), default="lm",
+                        help="lm: second-order, gd: first-order, nm: derivative-free, compare: all three")
+    parser.add_argument("--start", metavar="PATH=VALUE", action="append", default=[],
+                        help="start value of a free parameter (default: the parameter set's value)")
+    parser.add_argument("--multistart", type=int, default=1, metavar="N",
+                        help="number of starts (the first is the given start, the others a Latin hypercube)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the multi-start sample")
+    parser.add_argument("--band", type=float, nargs=2, default=(0.0, 500.0), metavar=("LOW", "HIGH"),
+                        help="frequency band of the residual [Hz]")
+    parser.add_argument("--discard", type=float, default=0.5, metavar="S",
+                        help="initial time left out of the spectra [s]")
+    parser.add_argument("--max-iterations", type=int, metavar="N", help="iteration limit of each method")
+    parser.add_argument("--covariance", choices=COVARIANCES, default="robust",
+                        help="covariance of the estimate: HC3 sandwich (robust) or sigma^2 (J'J)^-1 (classical)")
+    parser.add_argument("--workers", type=int, metavar="N", help="processes for the Jacobian (default min(2, cores))")
+    parser.add_argument("--out", metavar="DIR", default="calibration", help="output folder")
+    parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_parameter_options(parser)
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Calibrate as selected by ``args``; write results and figures; return the exit code."""
+    free = [FreeParameter.parse(spec) for spec in args.free] or None
+    start = parse_assignments(args.start, "--start")
+    params = parameters_from_args(args)
+    out = output_dir(args.out)
+    bar = None
+    if not args.no_progress:
+        from tqdm import tqdm
+
+        bar = tqdm(desc="damperlab calibrate", unit="run", file=sys.stderr, leave=False)
+
+    current = []
+
+    def progress(method, evaluations, best_cost):
+        if current != [method]:  # each method of --method compare counts its own model runs
+            current[:] = [method]
+            bar.reset()
+            bar.set_description(f"damperlab calibrate ({method})", refresh=False)
+        bar.set_postfix_str(f"best cost {best_cost:.4g}", refresh=False)
+        bar.update(evaluations - bar.n)
+
+    try:
+        result = calibrate(args.measurement, params, free, args.method, tuple(args.band), start=start,
+                           multistart=args.multistart, seed=args.seed, discard=args.discard,
+                           max_iterations=args.max_iterations, covariance=args.covariance, workers=args.workers,
+                           progress=progress if bar is not None else None)
+    finally:
+        if bar is not None:
+            bar.close()
+    paths = list(result.save(out).values())
+    if not args.no_figures:
+        from ..plotting.calibration import calibration_figures
+
+        paths += calibration_figures(result, out)
+    print(result.summary())
+    print("wrote " + ", ".join(str(p) for p in paths))
+    return 0

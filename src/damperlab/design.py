@@ -28,10 +28,10 @@ from .simulation import simulate
 from .spectra import band_rms, welch_psd
 
 DEFAULT_FACTORS = {  # path: (lower, upper) bounds of the design search [J]
-    "damper.valves.piston_compression.flow_scale": (0.7, 1.3),
-    "damper.valves.piston_rebound.flow_scale": (0.7, 1.3),
-    "damper.valves.base_compression.flow_scale": (0.7, 1.3),
-    "damper.valves.base_intake.flow_scale": (0.7, 1.3),
+    "damper.topmount.stiffness": (0.7 * 1.9e5, 1.3 * 1.9e5),  # Table 4's external factor, high range
+    "damper.valves.piston_compression.flow_scale": (0.85, 1.15),  # valves: a ±10 % F-v band leaves
+    "damper.valves.base_compression.flow_scale": (0.85, 1.15),  # little room beyond ±15 % of flow
+    "damper.valves.base_intake.flow_scale": (0.85, 1.15),
 }
 DEFAULT_BANDS = ((50.0, 500.0),)  # the paper's rattle range [Hz]
 PENALTY = 10.0  # dB of objective per unit of normalised F–v excess beyond the band [J]

@@ -27,13 +27,13 @@ from ..measurement import Measurement
 from ..parameters import Parameters, default_parameters, flatten, replace
 from ..simulation import simulate
 from ..spectra import log_psd, welch_psd
-from .free import free_parameters
+from .free import TABLE3, FreeParameter, free_parameters
 
 DRIVE_CHANNELS = ("command_displacement", "tube_displacement")  # replayed, in this order of preference
 WELCH_DEFAULTS = {"nperseg": 512, "window": "hamming", "overlap": 0.5, "detrend": "constant"}  # the paper's preset
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ModelSpectrum:
     """The model's log10 rod-acceleration PSD over the band for given free values (picklable).
 
@@ -246,4 +246,5 @@ def pearson(a, b) -> float:
     return float(np.corrcoef(a, b)[0, 1])
 
 
-__all__ = ["DRIVE_CHANNELS", "WELCH_DEFAULTS", "CalibrationProblem", "ModelSpectrum", "pearson"]
+__all__ = ["DRIVE_CHANNELS", "TABLE3", "WELCH_DEFAULTS", "CalibrationProblem", "FreeParameter", "ModelSpectrum",
+           "free_parameters", "pearson"]

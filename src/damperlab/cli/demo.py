@@ -1,8 +1,9 @@
 """``damperlab demo``: the main job on the embedded defaults, into ``demo-output/``.
 
-Simulates the paper's random vibration test on the paper's parameter set (result, figures,
-the tester's tracking), then runs the paper's one-at-a-time sensitivity study (±10 % and
-±30 %, Table 4) on both cores with its Pareto charts and contributor map.
+On the paper's parameter set: the paper's random vibration test (result, figures, the
+tester's tracking); the paper's one-at-a-time sensitivity study (±10 % and ±30 %, Table 4);
+the F–v characterisation; a design optimisation against the F–v band; and one HTML report
+of everything. Each step is the matching command, so ``demo`` shows the workflow of the CLI.
 """
 
 from __future__ import annotations
@@ -23,40 +24,56 @@ def register(sub) -> None:
     parser.set_defaults(func=run)
 
 
-def _step(title: str) -> float:
+def _steps(out):
+    """(title, command line) of the steps after the simulation."""
+    return [
+        ("sensitivity: the paper's one-at-a-time study, low (±10 %) and high (±30 %) ranges",
+         ["sensitivity", "--out", str(out / "sensitivity")]),
+        ("F-v characterisation on the virtual tester (0.05-1.0 m/s)", ["fv", "--out", str(out / "fv")]),
+        ("design optimisation: 50-500 Hz band rms over topmount stiffness and three valves, F-v within ±10 %",
+         ["optimize", "--population", "3", "--iterations", "3", "--out", str(out / "optimize")]),
+    ]
+
+
+def _announce(title: str) -> float:
     print(f"== {title}", file=sys.stderr)
     return time.perf_counter()
 
 
 def run(args) -> int:
     from ..plotting.simulation import plot_tracking
+    from . import main
 
     out = output_dir(args.out)
     params = default_parameters()
     save_parameters(params, out / "parameters.toml")
+    commands = []
 
-    start = _step("simulation of the paper's 0-30 Hz random test (10 s at 2 kHz)")
+    start = _announce("simulation of the paper's 0-30 Hz random test (10 s at 2 kHz)")
     sim_dir = output_dir(out / "simulate")
     sim = run_simulation(params, RandomDrive.from_test(params.test), sim_dir)
     response = tracking_response(sim["result"])
     plot_tracking(response, sim_dir / "tracking.png")
     write_json(sim_dir / "tracking.json", {k: v.tolist() for k, v in response.items()})
     s = sim["summary"]
+    commands.append(f"damperlab simulate --out {sim_dir}")
     print(f"   rod acceleration rms {s['rod_acceleration_rms_m_s2']:.3g} m/s^2, peak damper force "
           f"{s['peak_force_N']:.4g} N, solver {s['run_time_s']:.2f} s ({time.perf_counter() - start:.1f} s with "
           f"figures) -> {sim_dir}")
-    start = _step("sensitivity: the paper's one-at-a-time study, low (±10 %) and high (±30 %) ranges")
-    from ..executor import make_executor
-    from ..plotting.sensitivity import oat_figures
-    from ..sensitivity import StudyDefinition, run_oat_study
 
-    sens_dir = output_dir(out / "sensitivity")
-    with make_executor() as executor:
-        oat = run_oat_study(StudyDefinition(), params, executor, sens_dir / "runs")
-    oat.save(sens_dir)
-    oat_figures(oat, sens_dir)
-    print(oat.summary())
-    print(f"   {time.perf_counter() - start:.1f} s -> {sens_dir}")
+    for title, argv in _steps(out):
+        start = _announce(title)
+        code = main(argv)
+        commands.append("damperlab " + " ".join(argv))
+        if code != 0:
+            print(f"demo stopped: 'damperlab {' '.join(argv)}' exited with {code}", file=sys.stderr)
+            return code
+        print(f"   {time.perf_counter() - start:.1f} s", file=sys.stderr)
 
-    print(f"demo finished: outputs in {out}/")
+    _announce("report")
+    from ..report import build_report
+
+    path = build_report([out], out / "report.html", title="damperlab demo: the paper's damper on the paper's test",
+                        command_lines=commands)
+    print(f"demo finished: outputs in {out}/, report {path}")
     return 0

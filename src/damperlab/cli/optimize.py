@@ -18,8 +18,8 @@ def register(sub) -> None:
     parser = sub.add_parser("optimize", help="minimise rod-acceleration band rms subject to an F-v tolerance band")
     add_parameter_options(parser)
     parser.add_argument("--factor", action="append", default=[], metavar="PATH:LOW:HIGH",
-                        help="design factor with absolute bounds (repeatable; default: the four valve flow scales "
-                             "in 0.7-1.3)")
+                        help="design factor with absolute bounds (repeatable; default: topmount stiffness x0.7-1.3 and "
+                             "the piston-compression, base-compression and base-intake flow scales in 0.85-1.15)")
     parser.add_argument("--band", action="append", default=[], metavar="LOW:HIGH[:WEIGHT]",
                         help="objective band [Hz] with optional weight (repeatable; default 50:500)")
     parser.add_argument("--target", metavar="FILE", help="F-v specification (CSV/TOML) or fv.json; default: "

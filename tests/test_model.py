@@ -132,7 +132,7 @@ def test_closed_loop_at_rest_is_stable_and_the_stabilising_leak_matters():
     eig = np.linalg.eigvals(_jacobian_at_rest(P))
     assert np.max(eig.real) < 0
     no_leak = dl.replace(P, {"rig.actuator.laminar_leakage": 0.0, "rig.servo_valve.null_width": 1e-9})
-    assert np.max(np.linalg.eigvals(_jacobian_at_rest(no_leak)).real) > 0  # physics notes §9: unstable as first written
+    assert np.max(np.linalg.eigvals(_jacobian_at_rest(no_leak)).real) > 0  # docs/model.md: unstable as first written
 
 
 def test_a_nudge_decays():
@@ -151,7 +151,7 @@ def test_tracking_of_the_random_drive(random_run):
     resp = tracking_response(random_run)
     assert resp["gain"][0] == pytest.approx(1.0, abs=0.05)  # follows at 1 Hz
     assert np.all(np.diff(resp["phase"]) < 0)  # lag grows with frequency
-    assert -90 < resp["phase"][-1] < -20  # tens of degrees at 30 Hz (physics notes §9)
+    assert -90 < resp["phase"][-1] < -20  # tens of degrees at 30 Hz (docs/model.md)
     assert np.all(resp["coherence"] > 0.99)
 
 

@@ -33,7 +33,7 @@ def test_pressure_inversion_is_exact(x_g, p):
 
 
 def test_effective_bulk_modulus_falls_with_pressure():
-    # physics notes §4: ~1.6e9 Pa at 5 bar, ~4e8 Pa at 0.2 bar for zeta = 1e-8
+    # docs/model.md: ~1.6e9 Pa at 5 bar, ~4e8 Pa at 0.2 bar for zeta = 1e-8
     assert effective_bulk_modulus(5e5, RHO0, K, P0, 1e-8, RT_M) == pytest.approx(1.59e9, rel=0.01)
     assert effective_bulk_modulus(2e4, RHO0, K, P0, 1e-8, RT_M) == pytest.approx(3.9e8, rel=0.1)
 

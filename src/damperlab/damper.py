@@ -1,6 +1,6 @@
 """Twin-tube damper subsystem: chamber volumes, pressures, valve flows, mass rates and force.
 
-Sign conventions (written once, obeyed everywhere; physics notes §1):
+Sign conventions (written once, obeyed everywhere; docs/model.md):
 
 * +x points from the top fixation (frame, load cell, topmount) toward the actuator.
 * Stroke s = x_rod − x_tube; s increasing is **compression** (rod enters the tube).

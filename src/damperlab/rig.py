@@ -1,6 +1,6 @@
 """Servo-hydraulic tester: actuator chambers, four-way servo-valve, spool dynamics, PID.
 
-Chamber A pushes the actuator piston toward +x (physics notes §6); the actuator carries the
+Chamber A pushes the actuator piston toward +x (docs/model.md); the actuator carries the
 damper tube. A positive spool position connects supply → A and B → return.
 """
 

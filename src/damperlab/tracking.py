@@ -1,4 +1,4 @@
-"""How well the tester follows its command: gain and phase per frequency (physics notes §9)."""
+"""How well the tester follows its command: gain and phase per frequency (docs/model.md)."""
 
 from __future__ import annotations
 

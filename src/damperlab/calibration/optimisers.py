@@ -199,8 +199,8 @@ def _nm(evaluator: Evaluator, u0, *, max_iterations, xtol, ftol, gtol, simplex_s
     simplex = np.vstack([u0, u0 + np.diag(steps)])
     result: OptimizeResult = minimize(
         evaluator.cost, u0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * len(u0), callback=record,
-        options={"maxiter": max_iterations, "initial_simplex": simplex, "xatol": 10 * xtol,
-                 "fatol": ftol * start_cost})
+        options={"maxiter": max_iterations + 1,  # SciPy counts the initial simplex as iteration 1
+                 "initial_simplex": simplex, "xatol": 10 * xtol, "fatol": ftol * start_cost})
     return np.clip(result.x, 0.0, 1.0), str(result.message), record.history
 
 

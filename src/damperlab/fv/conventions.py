@@ -1,7 +1,7 @@
 """Sign conventions of force–velocity outputs.
 
 Inside damperlab the damper force is the force on the rod, positive in +x, and the stroke is
-positive in compression (physics notes §1): a rebound force is positive, a compression force
+positive in compression (docs/model.md): a rebound force is positive, a compression force
 negative, the stroke velocity is positive in compression. F–v outputs are written in one of
 two named conventions, which apply to every *signed* quantity of a result (forces, velocities,
 displacements); energies, frequencies and amplitudes are unsigned.

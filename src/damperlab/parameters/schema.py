@@ -134,7 +134,7 @@ class Valves:
 
 @dataclass(frozen=True)
 class Fluid(Section):
-    """Damper oil with entrained free nitrogen (paper Table 1, physics notes §4)."""
+    """Damper oil with entrained free nitrogen (paper Table 1, docs/model.md)."""
 
     bulk_modulus: float = quantity("Pa", "bulk modulus of the gas-free oil")
     reference_density: float = quantity("kg/m^3", "oil density at atmospheric pressure and test temperature")

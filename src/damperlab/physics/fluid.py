@@ -1,4 +1,4 @@
-"""Aerated oil: pressure–density law with free isothermal gas (physics notes §4, paper eqs. 13–18).
+"""Aerated oil: pressure–density law with free isothermal gas (docs/model.md, paper eqs. 13–18).
 
 The emulsion is oil of exponential compressibility carrying a mass fraction ``x_g`` of free
 ideal gas at the same pressure and temperature:

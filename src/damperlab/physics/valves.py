@@ -4,7 +4,7 @@ A tabulated characteristic is a monotone piecewise-cubic Hermite curve q(Δp) th
 measured points (slopes from SciPy's PCHIP), continued linearly beyond the last point.
 A pair of one-directional valves that share a passage (piston rebound/compression, base
 compression/intake) meets at Δp = 0 with different slopes; the pair's net flow is smoothed
-over ``delta`` so that it is exactly zero and C¹ at Δp = 0 and monotone (physics notes §9).
+over ``delta`` so that it is exactly zero and C¹ at Δp = 0 and monotone (docs/model.md).
 """
 
 from __future__ import annotations

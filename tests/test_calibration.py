@@ -106,7 +106,7 @@ def test_forward_difference_jacobian_matches_central_difference(clean, prior):
         central = np.column_stack([(evaluator.residual(u + h * e) - evaluator.residual(u - h * e)) / (2 * h)
                                    for e in np.eye(len(u))])
     error = np.linalg.norm(forward - central, axis=0) / np.linalg.norm(central, axis=0)
-    assert np.all(error < 0.01), error  # measured ~1e-3 (c_TM) and ~3e-3 (zeta_v)
+    assert np.all(error < 0.01), error  # measured ~7e-4 (c_TM) and ~1e-3 (zeta_v)
 
 
 # --- recovery -------------------------------------------------------------------------------------
@@ -142,7 +142,7 @@ def test_interval_coverage_by_linearised_monte_carlo(clean, truth):
 
     The model at the truth is fixed, so each seed costs only a Welch PSD of the noisy record:
     the estimate is the Gauss–Newton step from the truth. Measured (c_TM, zeta_v): robust (HC3)
-    0.935, 0.89; classical 0.815, 0.785 (its single residual variance ignores that the noise
+    0.945, 0.89; classical 0.82, 0.79 (its single residual variance ignores that the noise
     dominates the high-frequency bins).
     """
     problem = CalibrationProblem(clean, truth, FREE)

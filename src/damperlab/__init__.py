@@ -14,7 +14,10 @@ from .parameters import (Parameters, default_parameters, derive, flatten, load_p
                          replace, save_parameters, to_toml)
 from .result import SimulationResult
 from .simulation import simulate
+from .calibration import calibrate
+from .synthesize import synthesize, write_measurement
 
 __all__ = ["DamperlabError", "InputError", "ParameterError", "Parameters", "RandomDrive", "ReplayDrive",
            "SimulationError", "SimulationResult", "SineDrive", "default_parameters", "derive", "flatten",
-           "load_parameters", "parameter_hash", "replace", "save_parameters", "simulate", "to_toml"]
+           "load_parameters", "parameter_hash", "replace", "save_parameters", "simulate", "to_toml", "calibrate",
+           "synthesize", "write_measurement"]

@@ -17,7 +17,7 @@ from .solver import STATUS_MESSAGES, integrate
 CHUNK_SECONDS = 1.0  # the integration runs in chunks of this length (progress, fixed so results never depend on it)
 
 
-def _package_version() -> str:
+def package_version() -> str:
     try:
         return version("damperlab")
     except PackageNotFoundError:  # running from a source tree
@@ -90,16 +90,16 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
         i, j = np.argwhere(bad)[0]
         raise SimulationError(f"signal {SIGNAL_NAMES[j]} is not finite at t = {i / rate:.5f} s", time=i / rate)
     elapsed = _time.perf_counter() - start
-    attrs = {"drive": type(drive).__name__, "drive_settings": _drive_settings(drive), "output_rate": rate,
+    attrs = {"drive": type(drive).__name__, "drive_settings": drive_settings(drive), "output_rate": rate,
              "settle_time": n_settle / rate, "substeps": substeps, "newton_tol": newton_tol,
              "solver": "SDIRK3 fixed step (numba)", "run_time": elapsed,
-             "parameter_hash": parameter_hash(params), "damperlab_version": _package_version(),
+             "parameter_hash": parameter_hash(params), "damperlab_version": package_version(),
              "n_states": N_STATES}
     return SimulationResult(np.arange(n_window) / rate, {name: signals[:, i].copy() for i, name in
                                                           enumerate(SIGNAL_NAMES)}, dict(SIGNALS), params, attrs)
 
 
-def _drive_settings(drive: Drive) -> dict:
+def drive_settings(drive: Drive) -> dict:
     settings = {"duration": drive.duration}
     for key in ("band", "rms", "seed", "amplitude", "frequency", "cycles"):
         if hasattr(drive, key):

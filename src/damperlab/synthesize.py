@@ -21,10 +21,10 @@ rig that a calibration does not free, so that the fitted model is structurally a
 as it would be on lab data. Named cases (:data:`DISCREPANCIES`):
 
 - ``"friction"``: the damper's dry friction force 60 N instead of the set's value (30 N by
-  default): the top of the plausible 20–60 N range (physics notes §2). Strong: it moves the
+  default): the top of the plausible 20–60 N range (docs/model.md). Strong: it moves the
   log-PSD by about 0.3 rms.
 - ``"aeration"``: ten times the free gas/oil mass ratio (1e-7 instead of 1e-8): softer oil at
-  low pressure (physics notes §4); a subtle change, about 0.015 rms in the log-PSD.
+  low pressure (docs/model.md); a subtle change, about 0.015 rms in the log-PSD.
 
 or any ``{path: value}`` mapping. The changes are recorded in the metadata.
 """
@@ -41,7 +41,7 @@ from .drives import Drive, RandomDrive
 from .errors import InputError
 from .measurement import Measurement
 from .parameters import Parameters, default_parameters, flatten, parameter_hash, replace
-from .simulation import _drive_settings, _package_version, simulate
+from .simulation import drive_settings, package_version, simulate
 
 DISCREPANCIES: dict[str, tuple[dict[str, float], str]] = {
     "friction": ({"damper.friction.max_force": 60.0},
@@ -56,7 +56,7 @@ CHANNEL_SIGNALS = ("command_displacement", "tube_displacement", "rod_acceleratio
 
 def synthesize(parameters: Parameters | None = None, drive: Drive | None = None, *, noise: float = 0.0,
                discrepancy: str | Mapping[str, float] | None = None, seed: int = 0,
-               truth_paths=(), substeps: int = 4, newton_tol: float = 1e-7, progress=None) -> Measurement:
+               truth_paths=(), substeps: int | None = None, newton_tol: float = 1e-7, progress=None) -> Measurement:
     """A synthetic measurement of the model at the "true" ``parameters``.
 
     Parameters
@@ -75,8 +75,8 @@ def synthesize(parameters: Parameters | None = None, drive: Drive | None = None,
     truth_paths : iterable of str
         Paths whose true values are recorded in the metadata besides the Table 3 ones.
     substeps, newton_tol
-        Solver settings, as in :func:`damperlab.simulate` (tight Newton tolerance by default,
-        the one the calibration uses).
+        Solver settings, as in :func:`damperlab.simulate` (substeps: its default; a tight
+        Newton tolerance, the one the calibration uses).
     progress : callable, optional
         ``progress(done, total)`` in simulated seconds.
 
@@ -94,7 +94,8 @@ def synthesize(parameters: Parameters | None = None, drive: Drive | None = None,
     changes, description = _discrepancy(discrepancy)
     rig = replace(params, changes, source="virtual-rig discrepancy") if changes else params
     drive = drive if drive is not None else RandomDrive.from_test(params.test)
-    result = simulate(rig, drive, substeps=substeps, newton_tol=newton_tol, progress=progress)
+    solver = {"newton_tol": newton_tol} if substeps is None else {"newton_tol": newton_tol, "substeps": substeps}
+    result = simulate(rig, drive, progress=progress, **solver)
     channels = {name: result[name].copy() for name in CHANNEL_SIGNALS}
     rng = np.random.default_rng(seed)
     channels["rod_acceleration"] = channels["rod_acceleration"] + noise * rng.standard_normal(len(result.time))
@@ -108,8 +109,8 @@ def synthesize(parameters: Parameters | None = None, drive: Drive | None = None,
                 "parameter_set": params.name, "noise_rms": float(noise), "seed": int(seed),
                 "noise_model": "white Gaussian on rod_acceleration only",
                 "discrepancy": {"name": description, "changes": changes} if changes else None,
-                "drive": {"kind": type(drive).__name__, **_drive_settings(drive)},
-                "generator": f"damperlab {_package_version()} synthesize"}
+                "drive": {"kind": type(drive).__name__, **drive_settings(drive)},
+                "generator": f"damperlab {package_version()} synthesize"}
     units = {name: result.units[name] for name in CHANNEL_SIGNALS}
     return Measurement(channels, result.sample_rate, units, metadata, synthetic=True)
 
@@ -154,9 +155,9 @@ def write_measurement(measurement: Measurement, path) -> Path:
     suffix = path.suffix.lower()
     if suffix not in (".csv", ".nc"):
         raise InputError(f"{path}: write a measurement as .csv or .nc, not {suffix or 'no extension'!r}")
-    attrs = {key: (json.dumps(value) if isinstance(value, (dict, list, tuple)) or value is None else value)
-             for key, value in measurement.metadata.items() if key not in ("source", "format", "file_units")}
-    attrs["synthetic"] = "true" if measurement.synthetic else "false"
+    attrs = {key: _attribute(value) for key, value in measurement.metadata.items()
+             if key not in ("source", "format", "file_units")}
+    attrs["synthetic"] = _attribute(bool(measurement.synthetic))
     tmp = path.with_name(path.name + ".tmp")
     try:
         if suffix == ".csv":
@@ -167,6 +168,15 @@ def write_measurement(measurement: Measurement, path) -> Path:
     except OSError as exc:
         raise InputError(f"{path}: cannot write ({exc.strerror})") from None
     return path
+
+
+def _attribute(value):
+    """A metadata value as a file attribute: containers and None as JSON, booleans as "true"/"false"."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if value is None or isinstance(value, (dict, list, tuple)):
+        return json.dumps(value)
+    return value
 
 
 def _write_csv(measurement: Measurement, attrs: dict, path: Path) -> None:
@@ -185,7 +195,7 @@ def _write_netcdf(measurement: Measurement, attrs: dict, path: Path) -> None:
     data = {name: ("time", values, {"units": measurement.units[name]})
             for name, values in measurement.channels.items()}
     dataset = xr.Dataset(data, coords={"time": ("time", measurement.time, {"units": "s"})},
-                         attrs={key: (str(value) if isinstance(value, bool) else value) for key, value in attrs.items()})
+                         attrs=attrs)
     dataset.to_netcdf(path, engine="h5netcdf")
 
 

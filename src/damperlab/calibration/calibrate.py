@@ -23,7 +23,7 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
               discard: float = 0.5, fade_in: float = 0.1, welch: Mapping | None = None,
               drive_channel: str | None = None,
               workers: int | None = None, max_iterations: int | None = None, xtol: float = 1e-4,
-              ftol: float = 1e-3, gtol: float = 1e-8, fd_step: float = 1e-4, substeps: int = 4,
+              ftol: float = 1e-3, gtol: float = 1e-8, fd_step: float = 1e-4, substeps: int | None = None,
               newton_tol: float = 1e-7, level: float = 0.95, covariance: str = "robust",
               min_effect: float = MIN_EFFECT, progress=None) -> CalibrationResult:
     """Adjust free parameters so that the model's rod-acceleration PSD matches the measured one.
@@ -68,8 +68,8 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
         Stopping tolerances (step in unit coordinates, relative cost decrease, gradient).
     fd_step : float
         Forward-difference step, as a fraction of each parameter's (transformed) range.
-    substeps, newton_tol : float
-        Solver settings of every model run.
+    substeps, newton_tol : int or None, float
+        Solver settings of every model run (default substeps: that of :func:`damperlab.simulate`).
     level : float
         Confidence level of the intervals.
     covariance : {"robust", "classical"}
@@ -108,8 +108,7 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
     if not isinstance(measurement, Measurement):
         measurement = read_measurement(measurement)
     problem = CalibrationProblem(measurement, parameters, free, band=band, discard=discard, fade_in=fade_in,
-                                 welch=welch,
-                                 drive_channel=drive_channel, substeps=substeps, newton_tol=newton_tol)
+                                 welch=welch, drive_channel=drive_channel, substeps=substeps, newton_tol=newton_tol)
     start_values = problem.start_values(start)
     starts = start_points(problem, start_values, multistart, seed)
     options = dict(max_iterations=max_iterations, xtol=xtol, ftol=ftol, gtol=gtol, fd_step=fd_step,

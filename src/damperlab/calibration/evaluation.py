@@ -7,10 +7,10 @@ column j is (ε(u + h·e_j) − ε(u)) / h with h = ``fd_step`` (default 1e-4 of
 range, taken backwards at the upper bound). This is sound because the solver is a fixed-step
 SDIRK3 aligned to the output grid: its steps do not change with the parameters, so ε(u) is a
 smooth function (with an adaptive solver such differences were wrong by 2–500 %, see
-``solver-notes.md``); the model runs use a tight Newton tolerance (1e-7) for the same reason.
-Against central differences the columns are accurate to ~0.1–0.3 % on the Table 3 parameters
-(a step of 1e-3 gave 5 % on the servo-valve damping ratio, whose residual is strongly curved;
-at 1e-5 the solver's rounding noise, ~1e-3 of the weak c_TM column, is no smaller).
+docs/model.md, "Solver"); the model runs use a tight Newton tolerance (1e-7) for the same reason.
+Against central differences the columns are accurate to ~0.1–0.4 % on the Table 3 parameters
+(a step of 1e-3 gave 1–5 % on the servo-valve coefficients, whose residuals are strongly
+curved; at 1e-5 the solver's rounding noise, ~1e-3 of the weak c_TM column, is no smaller).
 
 Cost: one model run per free parameter, on top of the run at u itself (which the optimiser
 has already made). The columns are independent runs, computed in parallel by a

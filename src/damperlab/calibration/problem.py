@@ -15,6 +15,7 @@ displacement (replayed by :class:`damperlab.ReplayDrive`). The cost is Σ_k ε²
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -30,6 +31,7 @@ from ..spectra import log_psd, welch_psd
 from .free import TABLE3, FreeParameter, free_parameters
 
 DRIVE_CHANNELS = ("command_displacement", "tube_displacement")  # replayed, in this order of preference
+DEFAULT_SUBSTEPS = inspect.signature(simulate).parameters["substeps"].default  # the solver's own default
 WELCH_DEFAULTS = {"nperseg": 512, "window": "hamming", "overlap": 0.5, "detrend": "constant"}  # the paper's preset
 
 
@@ -117,16 +119,16 @@ class CalibrationProblem:
         (default the paper's: 512-sample Hamming, 50 % overlap, constant detrend).
     drive_channel : str, optional
         Channel replayed as the displacement command.
-    substeps : int
-        Solver steps per output sample of each model run.
+    substeps : int, optional
+        Solver steps per output sample of each model run (default: that of :func:`damperlab.simulate`).
     newton_tol : float
         Newton tolerance of each model run; tight (1e-7) so that finite differences of the
-        residual are smooth (``solver-notes.md``).
+        residual are smooth (docs/model.md, "Solver").
     """
 
     def __init__(self, measurement: Measurement, parameters: Parameters | None = None, free=None, *,
                  band=(0.0, 500.0), discard: float = 0.5, fade_in: float = 0.1, welch: Mapping[str, Any] | None = None,
-                 drive_channel: str | None = None, substeps: int = 4, newton_tol: float = 1e-7):
+                 drive_channel: str | None = None, substeps: int | None = None, newton_tol: float = 1e-7):
         self.parameters = parameters if parameters is not None else default_parameters()
         self.free = free_parameters(free)
         self.rate = float(self.parameters.test.output_rate)
@@ -171,7 +173,8 @@ class CalibrationProblem:
         self.measured_psd = measured_psd[bins]
         self.measured_log_psd = log_psd(self.measured_psd)
         self.n_samples = n_model
-        self.model = ModelSpectrum(self.parameters, drive, self.rate, bins, first, self.welch, int(substeps),
+        substeps = DEFAULT_SUBSTEPS if substeps is None else int(substeps)
+        self.model = ModelSpectrum(self.parameters, drive, self.rate, bins, first, self.welch, substeps,
                                    float(newton_tol))
 
     def _check_free_values(self):

@@ -116,7 +116,8 @@ class CalibrationResult:
                  f"{self.fit['pearson_start']:.4f} -> {self.fit['pearson']:.4f}"]
         for i, f in enumerate(self.free):
             truth = "" if not self.truth or f.path not in self.truth else f"  (truth {self.truth[f.path]:.5g})"
-            flag = "" if u.identifiable[i] else "  NOT IDENTIFIABLE: " + "; ".join(u.reasons[i])
+            flag = ("  NOT IDENTIFIABLE: " if not u.identifiable[i] else "  note: " if u.reasons[i] else "") \
+                + "; ".join(u.reasons[i])
             lines.append(f"  {f.path} = {self.estimate[i]:.5g} [{f.unit}], {u.level:.0%} interval "
                          f"[{u.lower[i]:.4g}, {u.upper[i]:.4g}]{truth}{flag}")
         lines.append(comparison_table(self.runs))

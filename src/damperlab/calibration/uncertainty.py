@@ -17,7 +17,7 @@ Why robust by default: the classical form assumes one residual variance for all 
 sensor noise that is false: noise dominates the log-PSD residual where the spectrum is low
 (high frequencies) and is negligible in the drive band. Linearised Monte Carlo runs on 3 s
 synthetic records (200 and 300 noise seeds, c_TM and ζ_v free, 0.02 and 0.05 m/s² rms noise)
-gave 70–85 % coverage for the nominal 95 % classical intervals and 86–96 % for HC3. Adjacent
+gave 69–85 % coverage for the nominal 95 % classical intervals and 86–96 % for HC3. Adjacent
 Welch bins are also correlated (Hamming window, 50 % overlap), sensor noise biases the PSD
 upward where it is low, and the model is linearised: read the intervals as indicative.
 

@@ -13,7 +13,7 @@ import sys
 
 from ..errors import InputError, SimulationError
 
-COMMANDS = ("params", "simulate", "sensitivity", "fv", "optimize", "report", "demo")
+COMMANDS = ("params", "simulate", "synthesize", "calibrate", "sensitivity", "fv", "optimize", "report", "demo")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -34,8 +34,8 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:  # argparse exits 2 on bad usage, 0 on --help
         return int(exc.code or 0)
     if args.version:
-        from ..simulation import _package_version
-        print(_package_version())
+        from ..simulation import package_version
+        print(package_version())
         return 0
     if args.command is None:
         parser.print_help()

@@ -1,7 +1,9 @@
 """``damperlab demo``: the main job on the embedded defaults, into ``demo-output/``.
 
 On the paper's parameter set: the paper's random vibration test (result, figures, the
-tester's tracking); the paper's one-at-a-time sensitivity study (±10 % and ±30 %, Table 4);
+tester's tracking); a synthetic measurement from the virtual rig at hidden "true" values and
+its calibration from the paper's Table 3 values by the three methods; the paper's
+one-at-a-time sensitivity study (±10 % and ±30 %, Table 4);
 the F–v characterisation; a design optimisation against the F–v band; and one HTML report
 of everything. Each step is the matching command, so ``demo`` shows the workflow of the CLI.
 """
@@ -26,7 +28,16 @@ def register(sub) -> None:
 
 def _steps(out):
     """(title, command line) of the steps after the simulation."""
+    truth = {"damper.topmount.damping": 20.0, "rig.servo_valve.discharge_coefficient": 0.45,
+             "rig.servo_valve.damping_ratio": 1.2, "rig.actuator.leakage_area": 1e-11}
+    measurement = out / "calibration" / "synthetic_measurement.nc"
     return [
+        ("virtual rig: a synthetic measurement at hidden 'true' Table 3 values, with sensor noise",
+         ["synthesize", "--out", str(measurement), "--noise", "0.01", "--seed", "1",
+          *[a for path, value in truth.items() for a in ("--truth", f"{path}={value}")]]),
+        ("calibration from the paper's Table 3 values: Levenberg-Marquardt vs gradient descent vs Nelder-Mead",
+         ["calibrate", "--measurement", str(measurement), "--method", "compare", "--max-iterations", "15",
+          "--out", str(out / "calibration")]),
         ("sensitivity: the paper's one-at-a-time study, low (±10 %) and high (±30 %) ranges",
          ["sensitivity", "--out", str(out / "sensitivity")]),
         ("F-v characterisation on the virtual tester (0.05-1.0 m/s)", ["fv", "--out", str(out / "fv")]),

@@ -8,12 +8,13 @@ from __future__ import annotations
 
 import argparse
 import ast
+from pathlib import Path
 
 from ..drives import RandomDrive
 from ..errors import InputError
 from ..parameters import replace
 from ..synthesize import DISCREPANCIES, synthesize, write_measurement
-from ._common import add_parameter_options, parameters_from_args, progress_bar
+from ._common import add_parameter_options, output_dir, parameters_from_args, progress_bar
 
 
 def register(subparsers) -> None:
@@ -66,6 +67,7 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if close is not None:
             close()
+    output_dir(Path(args.out).parent)
     path = write_measurement(measurement, args.out)
     values = ", ".join(f"{k} = {v:g}" for k, v in measurement.metadata["truth"].items())
     extra = f", discrepancy {args.discrepancy}" if args.discrepancy else ""

@@ -20,7 +20,7 @@ from scipy.signal import savgol_filter
 from ..errors import InputError
 from ..measurement import Measurement, read_measurement
 from ..parameters import Parameters, default_parameters, derive, parameter_hash, to_toml
-from ..simulation import _package_version, simulate
+from ..simulation import package_version, simulate
 from .conventions import REBOUND_POSITIVE
 from .programme import FVProgramme, load_programme
 from .result import FVResult, assemble
@@ -97,7 +97,7 @@ def fv_from_model(parameters: Parameters | None = None, programme: FVProgramme |
              "cycle_segmentation": "the drive's periods from the start of the analysed window",
              "definitions": DEFINITIONS, "temperature_note": "the model is isothermal at damper.fluid.temperature",
              "programme": programme.to_dict(), "parameter_set": params.name, "parameter_hash": parameter_hash(params),
-             "parameters_toml": to_toml(params), "damperlab_version": _package_version(), "created": _now()}
+             "parameters_toml": to_toml(params), "damperlab_version": package_version(), "created": _now()}
     return assemble(points, convention, "model", attrs, PHASE_POINTS)
 
 
@@ -175,7 +175,7 @@ def fv_from_measurement(measurements: Measurement | str | Path | Sequence[Measur
              "cycle_segmentation": (f"full extension to full extension; reversals with hysteresis {threshold:g} x "
                                     f"peak velocity; first {discard_cycles} complete cycle(s) not averaged"),
              "definitions": DEFINITIONS, "files": [p["source"] for p in points],
-             "damperlab_version": _package_version(), "created": _now()}
+             "damperlab_version": package_version(), "created": _now()}
     return assemble(points, convention, "measurement", attrs, PHASE_POINTS)
 
 

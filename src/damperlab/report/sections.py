@@ -14,11 +14,11 @@ import platform
 import re
 from dataclasses import dataclass
 from datetime import datetime
-from importlib.metadata import PackageNotFoundError, version
 from typing import Any, Iterable, Mapping, Sequence
 
 from ..errors import ParameterError
 from ..parameters import default_parameters, field_info, flatten
+from ..simulation import package_version
 from .collect import OutputFolder, ParameterSet
 from .html import esc, figures, format_value, heading, is_scalar_list, note, table
 from .jsonview import view
@@ -209,14 +209,6 @@ def _search(folder: OutputFolder, pattern: str) -> list[tuple[str, Any]]:
     """:func:`find_keys` in all JSON files of a folder; entries of other files named ``file: path``."""
     return find_keys(folder.data, pattern) + [(f"{name}: {path}", value) for name, data in folder.extra.items()
                                               for path, value in find_keys(data, pattern)]
-
-
-def package_version() -> str:
-    """Installed damperlab version, or ``"unknown"`` when run from a bare source tree."""
-    try:
-        return version("damperlab")
-    except PackageNotFoundError:
-        return "unknown"
 
 
 def provenance_section(outputs: Sequence[OutputFolder], sets: Sequence[ParameterSet],

@@ -25,7 +25,7 @@ import numpy as np
 from ..errors import InputError
 from ..executor import Executor, make_executor
 from ..parameters import Parameters, default_parameters, flatten, parameter_hash
-from ..simulation import _package_version
+from ..simulation import package_version
 from ..spectra import band_rms
 from ._output import json_attr, read_netcdf, write_csv, write_json, write_netcdf
 from .factors import Factor
@@ -461,7 +461,7 @@ def _dataset(definition, design: GlobalDesign, params, response, x, rms, indices
              "parameter_hash": parameter_hash(params), "n_runs": report.total, "n_failed": report.failed,
              "n_computed": report.computed, "n_reused": report.reused, "failures": json_attr(report.failures),
              "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-             "damperlab_version": _package_version()}
+             "damperlab_version": package_version()}
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 

@@ -26,7 +26,7 @@ from ..drives import Drive
 from ..errors import InputError
 from ..model import SIGNALS
 from ..parameters import Parameters
-from ..simulation import _package_version, simulate
+from ..simulation import package_version, simulate
 from ..spectra import welch_psd
 
 
@@ -87,7 +87,7 @@ class SimulatedPSD:
         """Drive, signal, Welch settings and package version (enters the run key)."""
         return {"kind": "simulated_psd", "signal": self.signal, "drive": describe_drive(self.drive),
                 "welch": {"nperseg": self.nperseg, "window": self.window, "overlap": self.overlap},
-                "damperlab_version": _package_version()}
+                "damperlab_version": package_version()}
 
     def __call__(self, parameters: Parameters) -> dict[str, np.ndarray]:
         """Simulate and return ``frequency`` [Hz] and ``psd`` [(unit)^2/Hz] of the signal."""

@@ -179,3 +179,12 @@ def test_random_drive_has_requested_rms_and_band():
     f = np.fft.rfftfreq(len(x), 1 / 2000.0)
     assert spec[f > 30.5].sum() < 1e-20 * spec.sum() + 1e-30
     assert np.allclose(v[1:-1], (x[2:] - x[:-2]) * 1000.0, atol=0.02 * np.abs(v).max())
+
+
+def test_random_drive_fft_grid_equals_direct_sum():
+    d = dl.RandomDrive(duration=4.0, seed=11)
+    t = np.arange(8000) / 2000.0
+    x_grid, v_grid = d.window(t)  # uniform grid: inverse FFT
+    x_sum, v_sum = d.window(t[::-1])  # not an ascending grid: the direct sum of sines
+    assert np.allclose(x_grid, x_sum[::-1], rtol=0, atol=1e-12 * np.abs(x_grid).max())
+    assert np.allclose(v_grid, v_sum[::-1], rtol=0, atol=1e-12 * np.abs(v_grid).max())

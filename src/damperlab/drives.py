@@ -135,6 +135,12 @@ class RandomDrive(Drive):
 
     def window(self, t):
         t = np.asarray(t, dtype=float)
+        if len(t) > 2:
+            step = t[1] - t[0]
+            n = int(round(self.duration / step)) if step > 0 else 0
+            k = np.rint(t / step) if n else t
+            if n and abs(self.duration / step - n) < 1e-9 * n and np.allclose(k * step, t, rtol=0, atol=1e-9 * step):
+                return self._on_grid(n, k.astype(np.int64) % n)
         w = 2 * np.pi * self._freq
         x = np.zeros_like(t)
         v = np.zeros_like(t)
@@ -144,6 +150,17 @@ class RandomDrive(Drive):
             x += np.cos(ph) @ c.real - np.sin(ph) @ c.imag
             v += -(np.sin(ph) * w[start:start + 64]) @ c.real - (np.cos(ph) * w[start:start + 64]) @ c.imag
         return x, v
+
+    def _on_grid(self, n, index):
+        """The same sum on a grid of ``n`` points per period, by an inverse real FFT (exact)."""
+        bins = np.rint(self._freq * self.duration).astype(np.int64)
+        if bins.max() >= n // 2:
+            raise InputError(f"RandomDrive: band edge {self.band[1]!r} Hz is not below the grid's Nyquist frequency")
+        spectrum = np.zeros(n // 2 + 1, dtype=complex)
+        spectrum[bins] = self._coef * (n / 2)
+        x = np.fft.irfft(spectrum, n)
+        v = np.fft.irfft(spectrum * (2j * np.pi * np.arange(n // 2 + 1) / self.duration), n)
+        return x[index], v[index]
 
 
 @dataclass(frozen=True)

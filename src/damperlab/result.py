@@ -10,6 +10,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from ._files import replace_into
 from .errors import InputError
 from .parameters import Parameters, parameter_hash, parameters_from_dict, to_dict
 
@@ -83,11 +84,8 @@ class SimulationResult:
 
     def save(self, path: str | Path) -> Path:
         """Write the result to a netCDF-4 file (written to a temporary name, then renamed)."""
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp")
-        self.to_xarray().to_netcdf(tmp, engine="h5netcdf")
-        tmp.replace(path)
-        return path
+        dataset = self.to_xarray()
+        return replace_into(path, lambda tmp: dataset.to_netcdf(tmp, engine="h5netcdf"))
 
     @classmethod
     def load(cls, path: str | Path) -> "SimulationResult":

@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from .drives import Drive, RandomDrive
+from ._files import replace_into
 from .errors import InputError
 from .measurement import Measurement
 from .parameters import Parameters, default_parameters, flatten, parameter_hash, replace
@@ -158,13 +159,9 @@ def write_measurement(measurement: Measurement, path) -> Path:
     attrs = {key: _attribute(value) for key, value in measurement.metadata.items()
              if key not in ("source", "format", "file_units")}
     attrs["synthetic"] = _attribute(bool(measurement.synthetic))
-    tmp = path.with_name(path.name + ".tmp")
+    writer = _write_csv if suffix == ".csv" else _write_netcdf
     try:
-        if suffix == ".csv":
-            _write_csv(measurement, attrs, tmp)
-        else:
-            _write_netcdf(measurement, attrs, tmp)
-        tmp.replace(path)
+        replace_into(path, lambda tmp: writer(measurement, attrs, tmp))
     except OSError as exc:
         raise InputError(f"{path}: cannot write ({exc.strerror})") from None
     return path

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._files import replace_into, write_text
 from ..errors import InputError
 from ..parameters import Parameters, load_parameters, save_parameters
 from .free import FreeParameter
@@ -148,15 +149,11 @@ class CalibrationResult:
         directory.mkdir(parents=True, exist_ok=True)
         paths = {kind: directory / name for kind, name in FILES.items()}
         save_parameters(self.parameters, paths["parameters"])
-        tmp = paths["json"].with_name(paths["json"].name + ".tmp")
-        tmp.write_text(json.dumps(self.to_dict(), indent=1, default=float) + "\n")
-        tmp.replace(paths["json"])
+        write_text(paths["json"], json.dumps(self.to_dict(), indent=1, default=float) + "\n")
         data = {f"rod_acceleration_{k}": ("time", self.signals[k], {"units": "m/s^2"}) for k in SERIES}
         dataset = xr.Dataset(data, coords={"time": ("time", self.time, {"units": "s"})},
                              attrs={"synthetic": int(self.synthetic), "method": self.method})
-        tmp = paths["signals"].with_name(paths["signals"].name + ".tmp")
-        dataset.to_netcdf(tmp, engine="h5netcdf")
-        tmp.replace(paths["signals"])
+        replace_into(paths["signals"], lambda tmp: dataset.to_netcdf(tmp, engine="h5netcdf"))
         return paths
 
     @classmethod

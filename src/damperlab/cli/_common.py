@@ -8,6 +8,7 @@ import json
 import sys
 from pathlib import Path
 
+from .._files import write_text
 from ..errors import InputError
 from ..parameters import Parameters, default_parameters, load_parameters, replace
 
@@ -47,10 +48,7 @@ def output_dir(path: str | Path) -> Path:
 
 def write_json(path: Path, data: dict) -> Path:
     """Write JSON atomically (temporary file renamed), so a result is never half-written."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, sort_keys=False, default=float) + "\n")
-    tmp.replace(path)
-    return path
+    return write_text(path, json.dumps(data, indent=2, sort_keys=False, default=float) + "\n")
 
 
 def progress_bar(description: str, unit: str = "s"):

@@ -25,6 +25,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 from scipy.optimize import least_squares
 
+from .._files import write_text
 from ..errors import InputError, SimulationError
 from ..parameters import Parameters, default_parameters, flatten, parameter_hash, replace
 from .characterise import fv_from_model
@@ -232,10 +233,7 @@ class FVFit:
             text = buffer.getvalue()
         else:
             raise InputError(f"{path}: unknown fit output format {path.suffix!r} (use .json or .csv)")
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(text)
-        tmp.replace(path)
-        return path
+        return write_text(path, text)
 
 
 def fit_fv(target: FVTarget, parameters: Parameters | None = None, free: Sequence[str] = DEFAULT_FREE, *,

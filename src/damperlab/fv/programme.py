@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from ..drives import SineDrive
+from .._files import write_text
 from ..errors import InputError
 
 DEFAULT_PRESET = "default"
@@ -221,11 +222,7 @@ def load_programme(source: str | Path = DEFAULT_PRESET) -> FVProgramme:
 
 def save_programme(programme: FVProgramme, path: str | Path) -> Path:
     """Write ``programme`` as TOML to ``path`` (a temporary file renamed into place)."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(programme.to_toml())
-    tmp.replace(path)
-    return path
+    return write_text(path, programme.to_toml())
 
 
 def _toml_value(value: Any) -> str:

@@ -25,13 +25,12 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
-import tempfile
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from .._files import replace_into
 from ..errors import InputError
 from .conventions import DESCRIPTIONS, REBOUND_POSITIVE, check_convention
 
@@ -207,11 +206,11 @@ class FVResult:
         suffix = path.suffix.lower()
         if suffix == ".json":
             text = json.dumps(self.to_dict(), indent=1, allow_nan=False)
-            return _replace_into(path, lambda tmp: tmp.write_text(text + "\n"))
+            return replace_into(path, lambda tmp: tmp.write_text(text + "\n"))
         if suffix == ".nc":
-            return _replace_into(path, lambda tmp: self.dataset.to_netcdf(tmp, engine="h5netcdf"))
+            return replace_into(path, lambda tmp: self.dataset.to_netcdf(tmp, engine="h5netcdf"))
         if suffix == ".csv":
-            return _replace_into(path, lambda tmp: tmp.write_text(self.points_csv()))
+            return replace_into(path, lambda tmp: tmp.write_text(self.points_csv()))
         raise InputError(f"{path}: unknown F–v result format {suffix!r} (use .json, .nc or .csv)")
 
     def save_all(self, folder: str | Path, stem: str = "fv") -> dict[str, Path]:
@@ -220,7 +219,7 @@ class FVResult:
         loops = self.loops_csv()
         return {"json": self.save(folder / f"{stem}.json"), "netcdf": self.save(folder / f"{stem}.nc"),
                 "points_csv": self.save(folder / f"{stem}_points.csv"),
-                "loops_csv": _replace_into(folder / f"{stem}_loops.csv", lambda tmp: tmp.write_text(loops))}
+                "loops_csv": replace_into(folder / f"{stem}_loops.csv", lambda tmp: tmp.write_text(loops))}
 
     @classmethod
     def load(cls, path: str | Path) -> "FVResult":
@@ -337,22 +336,6 @@ def assemble(points: Sequence[Mapping[str, Any]], convention: str, kind: str, at
     ds = xr.Dataset(variables, coords={"point": np.arange(n_points), "cycle": np.arange(n_cycles),
                                        "phase": np.linspace(0.0, 1.0, phase_points)}, attrs=all_attrs)
     return FVResult(ds).with_convention(convention)
-
-
-def _replace_into(path: Path, write) -> Path:
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"{path.parent}: cannot create folder ({exc.strerror})") from None
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
-    os.close(fd)
-    try:
-        write(Path(tmp))
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
 
 
 def _fmt(value: float) -> str:

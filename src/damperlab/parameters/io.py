@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from .. import units
+from .._files import write_text
 from ..errors import InputError, ParameterError
 from .schema import Damper, ParametricValve, Parameters, ValveTable, Valves
 
@@ -392,11 +393,7 @@ def to_toml(params: Parameters) -> str:
 
 def save_parameters(params: Parameters, path: str | Path) -> Path:
     """Write ``params`` as TOML to ``path`` (atomically: a temporary file is renamed)."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(to_toml(params))
-    tmp.replace(path)
-    return path
+    return write_text(path, to_toml(params))
 
 
 __all__ = ["Damper", "Valves", "default_parameters", "load_parameters", "parameters_from_dict", "replace",

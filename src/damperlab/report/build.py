@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from datetime import datetime
 from pathlib import Path
 from typing import Iterable, Sequence
 
+from .._files import write_text
 from ..errors import InputError
 from .collect import find_outputs, find_parameter_sets
 from .html import page
@@ -75,16 +74,6 @@ def build_report(dirs: Iterable[str | Path], out_path: str | Path, *, title: str
 
 def _write_atomically(path: Path, text: str) -> Path:
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
+        return write_text(path, text)
     except OSError as exc:
         raise InputError(f"{path}: cannot write the report ({exc.strerror})") from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path

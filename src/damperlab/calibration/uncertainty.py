@@ -198,7 +198,7 @@ def parameter_uncertainty(jacobian, residual, free: tuple[FreeParameter, ...], u
         notes = []
         if not np.isfinite(width[i]) or width[i] > MAX_RELATIVE_WIDTH:
             notes.append(f"{level:.0%} interval wider than {MAX_RELATIVE_WIDTH:.0%} of the estimate "
-                         f"({'infinite' if not np.isfinite(width[i]) else f'{width[i]:.0%}'})")
+                         f"({_percent(width[i])})")
         if effect[i] < min_effect:
             notes.append(f"insensitive: across its whole range [{f.lower:g}, {f.upper:g}] it moves the log10 PSD "
                          f"by {effect[i]:.2g} rms (< {min_effect:g})")
@@ -215,3 +215,10 @@ def parameter_uncertainty(jacobian, residual, free: tuple[FreeParameter, ...], u
 
 
 __all__ = ["COVARIANCES", "MAX_RELATIVE_WIDTH", "MIN_EFFECT", "Uncertainty", "parameter_uncertainty"]
+
+
+def _percent(width: float) -> str:
+    """A relative interval width for a message: infinite, above 10^4 %, or in per cent."""
+    if not np.isfinite(width):
+        return "infinite"
+    return "over 10000%" if width > 100.0 else f"{width:.0%}"

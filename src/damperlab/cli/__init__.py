@@ -17,7 +17,8 @@ COMMANDS = ("params", "simulate", "synthesize", "calibrate", "sensitivity", "fv"
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="damperlab", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="damperlab", description="damperlab: model-based design of twin-tube "
+                                     "hydraulic dampers on a servo-hydraulic tester (exit codes: 0 ok, 2 bad input, 1 failure)")
     parser.add_argument("--version", action="store_true", help="print the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:

@@ -146,6 +146,8 @@ def compile_parameters(params: Parameters) -> CompiledModel:
 def evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, dy, sig):
     """Right-hand side ``dy`` = f(t, y) and, in ``sig``, every named signal (order of SIGNALS).
 
+    Pass an empty ``sig`` to skip the signals.
+
     Returns the smaller of the two working-chamber volumes over its initial value (< 0 means
     the stroke left the damper; the volumes are then floored so the call stays finite).
     """
@@ -246,6 +248,8 @@ def evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, dy, sig):
     dy[10] = err
     dy[11] = dm_res
 
+    if sig.shape[0] == 0:  # the solver's Newton iterations need the derivatives only
+        return margin
     sig[0] = x_cmd
     sig[1] = v_cmd
     sig[2] = x_rod

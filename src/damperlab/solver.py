@@ -5,8 +5,8 @@ Runge–Kutta scheme of order 3 (Alexander 1977), compiled by numba. Its steps a
 to the output grid (``substeps`` per output sample), so it never steps across a kink of
 the sampled drive, and a parameter perturbation does not change the step sequence — what
 finite-difference Jacobians in calibration need. Each stage is solved by a simplified
-Newton iteration with one LU factorisation of I − hγJ (in scaled states) reused across stages
-and steps; each stage starts from the previous step's stage derivatives extrapolated to its
+Newton iteration with one inverse of I − hγJ (in scaled states) reused across stages and
+steps; each stage starts from the previous step's stage derivatives extrapolated to its
 time, and the Jacobian J (finite differences) is refreshed when Newton converges slowly. A step whose
 Newton iteration fails with a fresh Jacobian is retried as two half steps (recursively).
 
@@ -119,18 +119,30 @@ def _jacobian(t, y, f0, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, w
 
 
 @jit
-def _newton_matrix(jac, h, scale, lu, piv):
-    """Factorise I − hγJ in scaled states z = y/scale (the unscaled matrix has cond ~1e14)."""
+def _newton_matrix(jac, h, scale, inv, lu, piv, col):
+    """Inverse of I − hγJ in scaled states z = y/scale (unscaled, its condition number is ~1e14).
+
+    The inverse (not the LU factors) is kept: a 12×12 matrix-vector product per Newton
+    iteration is cheaper than the two triangular solves with their divisions.
+    """
     n = jac.shape[0]
     for i in range(n):
         for j in range(n):
             lu[i, j] = -h * GAMMA * jac[i, j] * scale[j] / scale[i]
         lu[i, i] += 1.0
-    return _lu_factor(lu, piv)
+    if not _lu_factor(lu, piv):
+        return False
+    for j in range(n):
+        col[:] = 0.0
+        col[j] = 1.0
+        _lu_solve(lu, piv, col)
+        for i in range(n):
+            inv[i, j] = col[i]
+    return True
 
 
 @jit
-def _stage(t, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, lu, piv, tol, max_iter,
+def _stage(t, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, inv, tol, max_iter,
            y_out, k_out, res, sig, stats):
     """Solve Y = base + hγ f(t, Y) by simplified Newton; returns iterations used or −1."""
     n = base.shape[0]
@@ -141,11 +153,13 @@ def _stage(t, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, 
         stats[0] += 1
         for i in range(n):
             res[i] = -(y_out[i] - base[i] - h * GAMMA * k_out[i]) / scale[i]
-        _lu_solve(lu, piv, res)
         norm = 0.0
         for i in range(n):
-            y_out[i] += res[i] * scale[i]
-            e = abs(res[i])
+            dz = 0.0
+            for j in range(n):
+                dz += inv[i, j] * res[j]
+            y_out[i] += dz * scale[i]
+            e = abs(dz)
             if e > norm:
                 norm = e
         if not math.isfinite(norm):
@@ -187,8 +201,11 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
     y = y0  # advanced in place: the caller's array holds the final state
     f = np.empty(n)
     sig = np.empty(signals.shape[1])
+    nosig = np.empty(0)
     jac = np.empty((n, n))
     lu = np.empty((n, n))
+    inv = np.empty((n, n))
+    col = np.empty(n)
     piv = np.empty(n, dtype=np.int64)
     wy = np.empty(n)
     wf = np.empty(n)
@@ -209,9 +226,9 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
     h_stack = np.empty(64)
     t = t_start
     evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, f, sig)
-    _jacobian(t, y, f, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, wy, wf, sig)
+    _jacobian(t, y, f, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, wy, wf, nosig)
     h_mat = out_dt / substeps
-    _newton_matrix(jac, h_mat, scale, lu, piv)
+    _newton_matrix(jac, h_mat, scale, inv, lu, piv, col)
     jac_fresh = True
     n_total = n_out + out_start
     for k in range(n_total):
@@ -226,7 +243,7 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                 h = h_stack[depth]
                 if h != h_mat:
                     h_mat = h
-                    _newton_matrix(jac, h_mat, scale, lu, piv)
+                    _newton_matrix(jac, h_mat, scale, inv, lu, piv, col)
                 ok = True
                 extrapolate = h == h_prev
                 # stage 1 (predictor: the last step's stage derivatives extrapolated, else Euler)
@@ -238,7 +255,7 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                         guess[i] = y[i] + h * GAMMA * f[i]
 
                 it = _stage(t + GAMMA * h, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale,
-                            lu, piv, tol, 8, y1, k1, res, sig, stats)
+                            inv, tol, 8, y1, k1, res, nosig, stats)
                 if it < 0:
                     ok = False
                 if ok:
@@ -249,7 +266,7 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                         else:
                             guess[i] = base[i] + h * GAMMA * k1[i]
                     it2 = _stage(t + C2 * h, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale,
-                                 lu, piv, tol, 8, y2, k2, res, sig, stats)
+                                 inv, tol, 8, y2, k2, res, nosig, stats)
                     if it2 < 0:
                         ok = False
                     else:
@@ -262,7 +279,7 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                         else:
                             guess[i] = base[i] + h * GAMMA * k2[i]
                     it3 = _stage(t + h, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale,
-                                 lu, piv, tol, 8, y3, k3, res, sig, stats)
+                                 inv, tol, 8, y3, k3, res, nosig, stats)
                     if it3 < 0:
                         ok = False
                     else:
@@ -281,8 +298,8 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                     jac_fresh = False
                     if it > 3:  # slow convergence: refresh J (about an exact f) for the next step
                         evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, f, sig)
-                        _jacobian(t, y, f, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, wy, wf, sig)
-                        _newton_matrix(jac, h_mat, scale, lu, piv)
+                        _jacobian(t, y, f, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, wy, wf, nosig)
+                        _newton_matrix(jac, h_mat, scale, inv, lu, piv, col)
                         jac_fresh = True
                         stats[1] += 1
                     depth -= 1
@@ -293,8 +310,8 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                         return ACTUATOR_LIMIT, t
                 elif not jac_fresh:
                     evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, f, sig)
-                    _jacobian(t, y, f, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, wy, wf, sig)
-                    _newton_matrix(jac, h_mat, scale, lu, piv)
+                    _jacobian(t, y, f, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, wy, wf, nosig)
+                    _newton_matrix(jac, h_mat, scale, inv, lu, piv, col)
                     jac_fresh = True
                     stats[1] += 1
                 elif depth < 6:

@@ -101,6 +101,15 @@ def main() -> None:
     print(f"tight reference (SDIRK3, 64 kHz, newton_tol 1e-9): {time.perf_counter() - t:.2f} s")
     err = log_psd_error_db(result["rod_acceleration"], reference["rod_acceleration"])
     print(f"  rod-acceleration log-PSD error, max over 0-500 Hz bins: {err:.4f} dB")
+    fast_times = []
+    for _ in range(args.runs):
+        t = time.perf_counter()
+        fast = dl.simulate(p, drive, method="sdirk2")
+        fast_times.append(time.perf_counter() - t)
+    fast_median = statistics.median(fast_times)
+    print(f"option method='sdirk2' (two stages): median {fast_median:.3f} s, "
+          f"{p.test.duration / fast_median:.1f}x real time, PSD error "
+          f"{log_psd_error_db(fast['rod_acceleration'], reference['rod_acceleration']):.4f} dB")
 
     if args.skip_baseline:
         return
@@ -116,7 +125,8 @@ def main() -> None:
     print(f"pure-Python baseline: solve_ivp LSODA rtol 1e-6, model code with numba disabled: "
           f"{info['seconds']:.1f} s ({info['nfev']} rhs calls, status {info['status']}), "
           f"PSD error {base_err:.4f} dB")
-    print(f"  speed ratio baseline / damperlab: {info['seconds'] / median:.0f}x")
+    print(f"  speed ratio baseline / damperlab: {info['seconds'] / median:.0f}x (default), "
+          f"{info['seconds'] / fast_median:.0f}x (sdirk2)")
 
 
 if __name__ == "__main__":

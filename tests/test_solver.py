@@ -28,6 +28,15 @@ def test_default_settings_within_0p05_db_of_a_tight_reference():
     assert err > 0.0  # the two really are different integrations
 
 
+def test_two_stage_method_within_0p05_db_and_bad_method_refused():
+    drive = dl.RandomDrive(duration=3.0, seed=2)
+    fast = dl.simulate(P, drive, method="sdirk2")
+    tight = dl.simulate(P, drive, substeps=32, newton_tol=1e-9)
+    assert _log_psd_error_db(fast["rod_acceleration"], tight["rod_acceleration"]) < 0.05
+    with pytest.raises(dl.InputError, match="sdirk3"):
+        dl.simulate(P, drive, method="rk4")
+
+
 def test_tight_sdirk_agrees_with_scipy_radau():
     """Independent integrator: SciPy's adaptive Radau at rtol 1e-9 over a short window."""
     m = compile_parameters(P)

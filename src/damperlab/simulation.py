@@ -12,7 +12,7 @@ from .errors import SimulationError
 from .model import N_STATES, SIGNAL_NAMES, SIGNALS, compile_parameters, equilibrium_state
 from .parameters import Parameters, default_parameters, parameter_hash
 from .result import SimulationResult
-from .solver import STATUS_MESSAGES, integrate
+from .solver import DEFAULT_METHOD, STATUS_MESSAGES, integrate
 
 CHUNK_SECONDS = 1.0  # the integration runs in chunks of this length (progress, fixed so results never depend on it)
 
@@ -26,7 +26,7 @@ def package_version() -> str:
 
 def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *, output_rate: float | None = None,
              settle_time: float | None = None, substeps: int = 5, newton_tol: float = 1e-4,
-             progress=None) -> SimulationResult:
+             method: str = DEFAULT_METHOD, progress=None) -> SimulationResult:
     """Simulate the damper on the servo-hydraulic tester.
 
     Parameters
@@ -45,6 +45,9 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
         ``benchmarks/simulate.py`` for the accuracy this gives).
     newton_tol : float
         Newton tolerance of the implicit stages, in units of each state's scale.
+    method : str
+        Integrator: ``"sdirk3"`` (default; three stages, L-stable) or ``"sdirk2"`` (two stages,
+        A-stable, about 1.5× faster, larger error; see ``benchmarks/simulate.py``).
     progress : callable, optional
         Called as ``progress(done, total)`` in simulated seconds after each chunk.
 
@@ -76,7 +79,8 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
     while done < total:
         n = min(chunk, (n_settle - done) if done < n_settle else total - done)
         t_start = (done - n_settle) / rate
-        status, t_end, sig = integrate(model, y, grid, t_start, n, rate, substeps=substeps, newton_tol=newton_tol)
+        status, t_end, sig = integrate(model, y, grid, t_start, n, rate, substeps=substeps, newton_tol=newton_tol,
+                                       method=method)
         if status != 0:
             raise SimulationError(f"simulation failed at t = {t_end:.5f} s: {STATUS_MESSAGES[status]}", time=t_end)
         if done >= n_settle:
@@ -92,7 +96,7 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
     elapsed = _time.perf_counter() - start
     attrs = {"drive": type(drive).__name__, "drive_settings": drive_settings(drive), "output_rate": rate,
              "settle_time": n_settle / rate, "substeps": substeps, "newton_tol": newton_tol,
-             "solver": "SDIRK3 fixed step (numba)", "run_time": elapsed,
+             "solver": f"{method} fixed step (numba)", "run_time": elapsed,
              "parameter_hash": parameter_hash(params), "damperlab_version": package_version(),
              "n_states": N_STATES}
     return SimulationResult(np.arange(n_window) / rate, {name: signals[:, i].copy() for i, name in

@@ -21,34 +21,37 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from .errors import InputError
 from .model import N_SIGNALS, N_STATES, CompiledModel, evaluate
 from .physics._jit import jit
 
-GAMMA = 0.43586652150845899942
-B1 = -(6 * GAMMA ** 2 - 16 * GAMMA + 1) / 4
-B2 = (6 * GAMMA ** 2 - 20 * GAMMA + 5) / 4
-A21 = (1 - GAMMA) / 2
-C2 = (1 + GAMMA) / 2
+def _tableau(gamma, a, b, c, stiffly_accurate):
+    """Arrays of an SDIRK method, plus the weights of its stage predictor.
 
-
-def _extrapolation_weights():
-    """Lagrange weights taking the last step's three stage derivatives to this step's stage times."""
-    nodes = (GAMMA - 1.0, C2 - 1.0, 0.0)  # previous stages, in units of h from the step start
-    out = []
-    for s in (GAMMA, C2, 1.0):
-        row = []
+    The predictor extrapolates the previous step's stage derivatives (at times c − 1, in
+    units of the step) to this step's stage times by a Lagrange polynomial.
+    """
+    c = np.asarray(c, dtype=float)
+    nodes = c - 1.0
+    w = np.ones((len(c), len(c)))
+    for s, target in enumerate(c):
         for i, xi in enumerate(nodes):
-            w = 1.0
             for j, xj in enumerate(nodes):
                 if j != i:
-                    w *= (s - xj) / (xi - xj)
-            row.append(w)
-        out.append(tuple(row))
-    return tuple(out)
+                    w[s, i] *= (target - xj) / (xi - xj)
+    return (float(gamma), np.asarray(a, dtype=float), np.asarray(b, dtype=float), c, w, bool(stiffly_accurate))
 
 
-(W10, W11, W12), (W20, W21, W22), (W30, W31, W32) = _extrapolation_weights()
-
+_G3 = 0.43586652150845899942  # Alexander (1977): L-stable, stiffly accurate, order 3
+_B31 = -(6 * _G3 ** 2 - 16 * _G3 + 1) / 4
+_B32 = (6 * _G3 ** 2 - 20 * _G3 + 5) / 4
+_G2 = (3.0 + np.sqrt(3.0)) / 6.0  # Norsett / Crouzeix: two stages, A-stable, order 3
+METHODS = {
+    "sdirk3": _tableau(_G3, [[_G3, 0, 0], [(1 - _G3) / 2, _G3, 0], [_B31, _B32, _G3]], [_B31, _B32, _G3],
+                       [_G3, (1 + _G3) / 2, 1.0], True),
+    "sdirk2": _tableau(_G2, [[_G2, 0], [1 - 2 * _G2, _G2]], [0.5, 0.5], [_G2, 1 - _G2], False),
+}
+DEFAULT_METHOD = "sdirk3"
 OK, NEWTON_FAILED, NOT_FINITE, STROKE_LIMIT, ACTUATOR_LIMIT = 0, 1, 2, 3, 4
 STATUS_MESSAGES = {
     NEWTON_FAILED: "the implicit solver did not converge even with 1/64 of the step",
@@ -119,7 +122,7 @@ def _jacobian(t, y, f0, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, w
 
 
 @jit
-def _newton_matrix(jac, h, scale, inv, lu, piv, col):
+def _newton_matrix(jac, h, gamma, scale, inv, lu, piv, col):
     """Inverse of I − hγJ in scaled states z = y/scale (unscaled, its condition number is ~1e14).
 
     The inverse (not the LU factors) is kept: a 12×12 matrix-vector product per Newton
@@ -128,7 +131,7 @@ def _newton_matrix(jac, h, scale, inv, lu, piv, col):
     n = jac.shape[0]
     for i in range(n):
         for j in range(n):
-            lu[i, j] = -h * GAMMA * jac[i, j] * scale[j] / scale[i]
+            lu[i, j] = -h * gamma * jac[i, j] * scale[j] / scale[i]
         lu[i, i] += 1.0
     if not _lu_factor(lu, piv):
         return False
@@ -142,9 +145,9 @@ def _newton_matrix(jac, h, scale, inv, lu, piv, col):
 
 
 @jit
-def _stage(t, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, inv, tol, max_iter,
+def _stage(t, base, guess, hg, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, inv, tol, max_iter,
            y_out, k_out, res, sig, stats):
-    """Solve Y = base + hγ f(t, Y) by simplified Newton; returns iterations used or −1."""
+    """Solve Y = base + hγ·f(t, Y) (``hg`` = hγ) by simplified Newton; returns iterations used or −1."""
     n = base.shape[0]
     y_out[:] = guess
     prev = 1e300
@@ -152,7 +155,7 @@ def _stage(t, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, 
         evaluate(t, y_out, c, tx, ty, td, tn, scales, t0, dt, xs, vs, k_out, sig)
         stats[0] += 1
         for i in range(n):
-            res[i] = -(y_out[i] - base[i] - h * GAMMA * k_out[i]) / scale[i]
+            res[i] = -(y_out[i] - base[i] - hg * k_out[i]) / scale[i]
         norm = 0.0
         for i in range(n):
             dz = 0.0
@@ -166,7 +169,7 @@ def _stage(t, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, 
             return -1
         if norm <= tol:
             for i in range(n):  # the stage derivative from the stage equation, not one more f-call
-                k_out[i] = (y_out[i] - base[i]) / (h * GAMMA)
+                k_out[i] = (y_out[i] - base[i]) / hg
             return it + 1
         if it > 1 and norm > prev:  # diverging
             return -1
@@ -196,10 +199,11 @@ def _failure(status, y, c):
 
 @jit
 def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale,
-               tol, out_start, signals, stats):
+               tol, out_start, signals, stats, gamma, a, b, cc, w, stiffly_accurate):
     n = y0.shape[0]
+    ns = b.shape[0]
     y = y0  # advanced in place: the caller's array holds the final state
-    f = np.empty(n)
+    f = np.empty(n)  # f(t, y), valid when f_valid
     sig = np.empty(signals.shape[1])
     nosig = np.empty(0)
     jac = np.empty((n, n))
@@ -209,97 +213,82 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
     piv = np.empty(n, dtype=np.int64)
     wy = np.empty(n)
     wf = np.empty(n)
-    k1 = np.empty(n)
-    k2 = np.empty(n)
-    k3 = np.empty(n)
-    y1 = np.empty(n)
-    y2 = np.empty(n)
-    y3 = np.empty(n)
+    ys = np.empty((ns, n))  # stage values
+    ks = np.empty((ns, n))  # stage derivatives of this step
+    kp = np.empty((ns, n))  # ... and of the last accepted step (the predictor's data)
     base = np.empty(n)
     guess = np.empty(n)
     res = np.empty(n)
-    kp1 = np.empty(n)
-    kp2 = np.empty(n)
-    kp3 = np.empty(n)
-    h_prev = -1.0  # length of the last accepted step; its stage derivatives kp1..kp3 predict the next
-    # pending sub-step lengths of the retry by halving (top of the stack = depth)
-    h_stack = np.empty(64)
+    h_prev = -1.0  # length of the last accepted step
+    h_stack = np.empty(64)  # pending sub-step lengths of the retry by halving (top = depth)
     t = t_start
     evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, f, sig)
+    f_valid = True
     _jacobian(t, y, f, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, wy, wf, nosig)
     h_mat = out_dt / substeps
-    _newton_matrix(jac, h_mat, scale, inv, lu, piv, col)
+    _newton_matrix(jac, h_mat, gamma, scale, inv, lu, piv, col)
     jac_fresh = True
-    n_total = n_out + out_start
-    for k in range(n_total):
+    for k in range(n_out + out_start):
         if k >= out_start:
             evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, wf, sig)
             signals[k - out_start, :] = sig
-        for s in range(substeps):
-            t_end = t_start + (k * substeps + s + 1) * (out_dt / substeps)
+        for sub in range(substeps):
+            t_end = t_start + (k * substeps + sub + 1) * (out_dt / substeps)
             depth = 0
             h_stack[0] = out_dt / substeps
             while depth >= 0:
                 h = h_stack[depth]
                 if h != h_mat:
                     h_mat = h
-                    _newton_matrix(jac, h_mat, scale, inv, lu, piv, col)
-                ok = True
+                    _newton_matrix(jac, h_mat, gamma, scale, inv, lu, piv, col)
                 extrapolate = h == h_prev
-                # stage 1 (predictor: the last step's stage derivatives extrapolated, else Euler)
-                for i in range(n):
-                    base[i] = y[i]
-                    if extrapolate:
-                        guess[i] = y[i] + h * GAMMA * (W10 * kp1[i] + W11 * kp2[i] + W12 * kp3[i])
-                    else:
-                        guess[i] = y[i] + h * GAMMA * f[i]
-
-                it = _stage(t + GAMMA * h, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale,
-                            inv, tol, 8, y1, k1, res, nosig, stats)
-                if it < 0:
-                    ok = False
-                if ok:
+                if not extrapolate and not f_valid:
+                    evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, f, nosig)
+                    f_valid = True
+                worst = 0
+                for st in range(ns):
+                    # stage predictor: last step's stage derivatives extrapolated, else the latest derivative
                     for i in range(n):
-                        base[i] = y[i] + h * A21 * k1[i]
+                        acc = 0.0
+                        for m in range(st):
+                            acc += a[st, m] * ks[m, i]
+                        base[i] = y[i] + h * acc
                         if extrapolate:
-                            guess[i] = base[i] + h * GAMMA * (W20 * kp1[i] + W21 * kp2[i] + W22 * kp3[i])
+                            pred = 0.0
+                            for m in range(ns):
+                                pred += w[st, m] * kp[m, i]
+                        elif st > 0:
+                            pred = ks[st - 1, i]
                         else:
-                            guess[i] = base[i] + h * GAMMA * k1[i]
-                    it2 = _stage(t + C2 * h, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale,
-                                 inv, tol, 8, y2, k2, res, nosig, stats)
-                    if it2 < 0:
-                        ok = False
-                    else:
-                        it = max(it, it2)
-                if ok:
+                            pred = f[i]
+                        guess[i] = base[i] + h * gamma * pred
+                    it = _stage(t + cc[st] * h, base, guess, h * gamma, c, tx, ty, td, tn, scales, t0, dt, xs, vs,
+                                scale, inv, tol, 8, ys[st], ks[st], res, nosig, stats)
+                    if it < 0:
+                        worst = -1
+                        break
+                    worst = max(worst, it)
+                if worst >= 0:
                     for i in range(n):
-                        base[i] = y[i] + h * (B1 * k1[i] + B2 * k2[i])
-                        if extrapolate:
-                            guess[i] = base[i] + h * GAMMA * (W30 * kp1[i] + W31 * kp2[i] + W32 * kp3[i])
-                        else:
-                            guess[i] = base[i] + h * GAMMA * k2[i]
-                    it3 = _stage(t + h, base, guess, h, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale,
-                                 inv, tol, 8, y3, k3, res, nosig, stats)
-                    if it3 < 0:
-                        ok = False
-                    else:
-                        it = max(it, it3)
-                if ok:
-                    for i in range(n):
-                        if not math.isfinite(y3[i]):
+                        acc = 0.0
+                        for m in range(ns):
+                            acc += b[m] * ks[m, i]
+                        base[i] = y[i] + h * acc
+                        if not math.isfinite(base[i]):
                             return _failure(NOT_FINITE, y, c), t
                     t = t + h
-                    y[:] = y3
-                    f[:] = k3
-                    kp1[:] = k1
-                    kp2[:] = k2
-                    kp3[:] = k3
+                    y[:] = base
+                    kp[:, :] = ks
                     h_prev = h
+                    if stiffly_accurate:
+                        f[:] = ks[ns - 1]
+                    f_valid = stiffly_accurate
                     jac_fresh = False
-                    if it > 3:  # slow convergence: refresh J (about an exact f) for the next step
-                        evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, f, sig)
+                    if worst > 3:  # slow convergence: refresh J (about an exact f) for the next step
+                        evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, f, nosig)
+                        f_valid = True
                         _jacobian(t, y, f, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, wy, wf, nosig)
-                        _newton_matrix(jac, h_mat, scale, inv, lu, piv, col)
+                        _newton_matrix(jac, h_mat, gamma, scale, inv, lu, piv, col)
                         jac_fresh = True
                         stats[1] += 1
                     depth -= 1
@@ -309,9 +298,10 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                     if actuator_margin <= 0.0:
                         return ACTUATOR_LIMIT, t
                 elif not jac_fresh:
-                    evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, f, sig)
+                    evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, f, nosig)
+                    f_valid = True
                     _jacobian(t, y, f, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, wy, wf, nosig)
-                    _newton_matrix(jac, h_mat, scale, inv, lu, piv, col)
+                    _newton_matrix(jac, h_mat, gamma, scale, inv, lu, piv, col)
                     jac_fresh = True
                     stats[1] += 1
                 elif depth < 6:
@@ -327,7 +317,7 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
 
 def integrate(model: CompiledModel, y0: np.ndarray, drive_grid: tuple, t_start: float, n_out: int,
               out_rate: float, *, substeps: int = 5, newton_tol: float = 1e-4, out_start: int = 0,
-              stats: np.ndarray | None = None):
+              stats: np.ndarray | None = None, method: str = DEFAULT_METHOD):
     """Integrate from ``t_start`` and sample every signal on the output grid.
 
     Parameters
@@ -354,6 +344,9 @@ def integrate(model: CompiledModel, y0: np.ndarray, drive_grid: tuple, t_start: 
     stats : ndarray of int64, optional
         Counters incremented in place: right-hand-side evaluations in Newton iterations,
         Jacobian refreshes, step halvings.
+    method : str
+        A key of :data:`METHODS`: ``"sdirk3"`` (three stages, L-stable) or ``"sdirk2"`` (two
+        stages, A-stable), both of order 3.
 
     Returns
     -------
@@ -366,10 +359,12 @@ def integrate(model: CompiledModel, y0: np.ndarray, drive_grid: tuple, t_start: 
     t0, dt, xs, vs = drive_grid
     signals = np.full((n_out, N_SIGNALS), np.nan)
     stats = np.zeros(3, dtype=np.int64) if stats is None else stats
+    if method not in METHODS:
+        raise InputError(f"unknown solver method {method!r}; choose one of {sorted(METHODS)}")
     status, t_end = _integrate(y0, float(t_start), int(n_out), int(substeps),
                                1.0 / out_rate, model.constants, model.table_x, model.table_y, model.table_d,
                                model.table_n, model.scales, float(t0), float(dt), xs, vs, model.state_scale,
-                               float(newton_tol), int(out_start), signals, stats)
+                               float(newton_tol), int(out_start), signals, stats, *METHODS[method])
     return status, t_end, signals
 
 

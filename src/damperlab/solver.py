@@ -123,10 +123,11 @@ def _jacobian(t, y, f0, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, w
 
 @jit
 def _newton_matrix(jac, h, gamma, scale, inv, lu, piv, col):
-    """Inverse of I − hγJ in scaled states z = y/scale (unscaled, its condition number is ~1e14).
+    """(I − hγJ)⁻¹, factorised in scaled states z = y/scale, stored transposed and unscaled.
 
-    The inverse (not the LU factors) is kept: a 12×12 matrix-vector product per Newton
-    iteration is cheaper than the two triangular solves with their divisions.
+    Unscaled, I − hγJ has a condition number near 1e14, so the LU runs on D⁻¹(I − hγJ)D
+    (D = diag(scale)); its inverse is then mapped back, ``inv[j, i]`` = [(I − hγJ)⁻¹]ᵢⱼ, so
+    that a Newton correction is one contiguous matrix-vector product with no divisions.
     """
     n = jac.shape[0]
     for i in range(n):
@@ -140,14 +141,18 @@ def _newton_matrix(jac, h, gamma, scale, inv, lu, piv, col):
         col[j] = 1.0
         _lu_solve(lu, piv, col)
         for i in range(n):
-            inv[i, j] = col[i]
+            inv[j, i] = col[i] * scale[i] / scale[j]
     return True
 
 
 @jit
-def _stage(t, base, guess, hg, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, inv, tol, max_iter,
-           y_out, k_out, res, sig, stats):
-    """Solve Y = base + hγ·f(t, Y) (``hg`` = hγ) by simplified Newton; returns iterations used or −1."""
+def _stage(t, base, guess, hg, c, tx, ty, td, tn, scales, t0, dt, xs, vs, inv_scale, inv, tol, max_iter,
+           y_out, k_out, res, delta, sig, stats):
+    """Solve Y = base + hγ·f(t, Y) (``hg`` = hγ) by simplified Newton; returns iterations used or −1.
+
+    ``inv`` is the transposed inverse Newton matrix of :func:`_newton_matrix`; convergence is
+    judged on the correction in units of each state's scale (``inv_scale`` = 1/scale).
+    """
     n = base.shape[0]
     y_out[:] = guess
     prev = 1e300
@@ -155,21 +160,24 @@ def _stage(t, base, guess, hg, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale,
         evaluate(t, y_out, c, tx, ty, td, tn, scales, t0, dt, xs, vs, k_out, sig)
         stats[0] += 1
         for i in range(n):
-            res[i] = -(y_out[i] - base[i] - hg * k_out[i]) / scale[i]
+            res[i] = base[i] + hg * k_out[i] - y_out[i]
+            delta[i] = 0.0
+        for j in range(n):  # delta = (I − hγJ)⁻¹ res, column by column (independent accumulations)
+            r = res[j]
+            for i in range(n):
+                delta[i] += inv[j, i] * r
         norm = 0.0
         for i in range(n):
-            dz = 0.0
-            for j in range(n):
-                dz += inv[i, j] * res[j]
-            y_out[i] += dz * scale[i]
-            e = abs(dz)
+            y_out[i] += delta[i]
+            e = abs(delta[i]) * inv_scale[i]
             if e > norm:
                 norm = e
         if not math.isfinite(norm):
             return -1
         if norm <= tol:
+            rate = 1.0 / hg
             for i in range(n):  # the stage derivative from the stage equation, not one more f-call
-                k_out[i] = (y_out[i] - base[i]) / hg
+                k_out[i] = (y_out[i] - base[i]) * rate
             return it + 1
         if it > 1 and norm > prev:  # diverging
             return -1
@@ -219,6 +227,8 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
     base = np.empty(n)
     guess = np.empty(n)
     res = np.empty(n)
+    delta = np.empty(n)
+    inv_scale = 1.0 / scale
     h_prev = -1.0  # length of the last accepted step
     h_stack = np.empty(64)  # pending sub-step lengths of the retry by halving (top = depth)
     t = t_start
@@ -263,7 +273,7 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                             pred = f[i]
                         guess[i] = base[i] + h * gamma * pred
                     it = _stage(t + cc[st] * h, base, guess, h * gamma, c, tx, ty, td, tn, scales, t0, dt, xs, vs,
-                                scale, inv, tol, 8, ys[st], ks[st], res, nosig, stats)
+                                inv_scale, inv, tol, 8, ys[st], ks[st], res, delta, nosig, stats)
                     if it < 0:
                         worst = -1
                         break

@@ -8,6 +8,7 @@ first half, a replayed signal is joined from rest by a cubic (C¹ at the window 
 
 from __future__ import annotations
 
+import abc
 import math
 from dataclasses import dataclass, field
 
@@ -38,15 +39,15 @@ def command_at(t, t0, dt, xs, vs):
     return x, v
 
 
-class Drive:
+class Drive(abc.ABC):
     """Base of the drives: subclasses give ``duration`` and ``window(t)``."""
 
     duration: float
     periodic: bool = False
 
+    @abc.abstractmethod
     def window(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Displacement [m] and velocity [m/s] at times ``t`` in [0, duration] [s]."""
-        raise NotImplementedError
 
     def samples(self, rate: float, settle: float) -> tuple[float, float, np.ndarray, np.ndarray]:
         """The command on a uniform grid from −settle to the end of the window.

@@ -137,7 +137,7 @@ class RandomDrive(Drive):
     def window(self, t):
         t = np.asarray(t, dtype=float)
         if len(t) > 2:
-            step = t[1] - t[0]
+            step = (t[-1] - t[0]) / (len(t) - 1)
             n = int(round(self.duration / step)) if step > 0 else 0
             k = np.rint(t / step) if n else t
             if n and abs(self.duration / step - n) < 1e-9 * n and np.allclose(k * step, t, rtol=0, atol=1e-9 * step):

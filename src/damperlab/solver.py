@@ -113,7 +113,8 @@ def _lu_solve(lu, piv, b):
 def _jacobian(t, y, f0, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, work_y, work_f, sig):
     n = y.shape[0]
     for j in range(n):
-        work_y[:] = y
+        for i in range(n):
+            work_y[i] = y[i]
         h = 1e-7 * max(abs(y[j]), scale[j])
         work_y[j] = y[j] + h
         evaluate(t, work_y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, work_f, sig)
@@ -137,7 +138,8 @@ def _newton_matrix(jac, h, gamma, scale, inv, lu, piv, col):
     if not _lu_factor(lu, piv):
         return False
     for j in range(n):
-        col[:] = 0.0
+        for i in range(n):
+            col[i] = 0.0
         col[j] = 1.0
         _lu_solve(lu, piv, col)
         for i in range(n):
@@ -147,14 +149,17 @@ def _newton_matrix(jac, h, gamma, scale, inv, lu, piv, col):
 
 @jit
 def _stage(t, base, guess, hg, c, tx, ty, td, tn, scales, t0, dt, xs, vs, inv_scale, inv, tol, max_iter,
-           y_out, k_out, res, delta, sig, stats):
+           y_out, k_out, ks, row, res, delta, sig, stats):
     """Solve Y = base + hγ·f(t, Y) (``hg`` = hγ) by simplified Newton; returns iterations used or −1.
 
     ``inv`` is the transposed inverse Newton matrix of :func:`_newton_matrix`; convergence is
-    judged on the correction in units of each state's scale (``inv_scale`` = 1/scale).
+    judged on the correction in units of each state's scale (``inv_scale`` = 1/scale). The
+    stage derivative goes to ``ks[row]``; ``y_out`` and ``k_out`` are work arrays. (Copies are
+    element loops: numba's slice assignment costs more than a Newton iteration's algebra.)
     """
     n = base.shape[0]
-    y_out[:] = guess
+    for i in range(n):
+        y_out[i] = guess[i]
     prev = 1e300
     for it in range(max_iter):
         evaluate(t, y_out, c, tx, ty, td, tn, scales, t0, dt, xs, vs, k_out, sig)
@@ -177,7 +182,7 @@ def _stage(t, base, guess, hg, c, tx, ty, td, tn, scales, t0, dt, xs, vs, inv_sc
         if norm <= tol:
             rate = 1.0 / hg
             for i in range(n):  # the stage derivative from the stage equation, not one more f-call
-                k_out[i] = (y_out[i] - base[i]) * rate
+                ks[row, i] = (y_out[i] - base[i]) * rate
             return it + 1
         if it > 1 and norm > prev:  # diverging
             return -1
@@ -205,32 +210,29 @@ def _failure(status, y, c):
     return status
 
 
+def _workspace(n, ns, n_signals):
+    """Work arrays of :func:`_integrate` (which, compiled without numba's runtime, cannot allocate)."""
+    return (np.empty((12, n)), np.empty((3, n, n)), np.empty((2, ns, n)), np.empty(n, dtype=np.int64),
+            np.empty(n_signals), np.empty(0), np.empty(64))
+
+
 @jit
 def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale,
-               tol, out_start, signals, stats, gamma, a, b, cc, w, stiffly_accurate):
+               tol, out_start, signals, stats, gamma, a, b, cc, w, stiffly_accurate,
+               vecs, mats, stages, piv, sig, nosig, h_stack):
     n = y0.shape[0]
     ns = b.shape[0]
     y = y0  # advanced in place: the caller's array holds the final state
-    f = np.empty(n)  # f(t, y), valid when f_valid
-    sig = np.empty(signals.shape[1])
-    nosig = np.empty(0)
-    jac = np.empty((n, n))
-    lu = np.empty((n, n))
-    inv = np.empty((n, n))
-    col = np.empty(n)
-    piv = np.empty(n, dtype=np.int64)
-    wy = np.empty(n)
-    wf = np.empty(n)
-    ys = np.empty((ns, n))  # stage values
-    ks = np.empty((ns, n))  # stage derivatives of this step
-    kp = np.empty((ns, n))  # ... and of the last accepted step (the predictor's data)
-    base = np.empty(n)
-    guess = np.empty(n)
-    res = np.empty(n)
-    delta = np.empty(n)
-    inv_scale = 1.0 / scale
+    f = vecs[0]  # f(t, y), valid when f_valid
+    col, wy, wf, y_stage, k_work, base, guess, res, delta, inv_scale = (vecs[1], vecs[2], vecs[3], vecs[4], vecs[5],
+                                                                         vecs[6], vecs[7], vecs[8], vecs[9], vecs[10])
+    jac, lu, inv = mats[0], mats[1], mats[2]
+    ks = stages[0]  # stage derivatives of this step
+    kp = stages[1]  # ... and of the last accepted step (the predictor's data)
+    for i in range(n):
+        inv_scale[i] = 1.0 / scale[i]
     h_prev = -1.0  # length of the last accepted step
-    h_stack = np.empty(64)  # pending sub-step lengths of the retry by halving (top = depth)
+    # h_stack: pending sub-step lengths of the retry by halving (top = depth)
     t = t_start
     evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, f, sig)
     f_valid = True
@@ -241,7 +243,8 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
     for k in range(n_out + out_start):
         if k >= out_start:
             evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, wf, sig)
-            signals[k - out_start, :] = sig
+            for i in range(sig.shape[0]):
+                signals[k - out_start, i] = sig[i]
         for sub in range(substeps):
             t_end = t_start + (k * substeps + sub + 1) * (out_dt / substeps)
             depth = 0
@@ -273,7 +276,7 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                             pred = f[i]
                         guess[i] = base[i] + h * gamma * pred
                     it = _stage(t + cc[st] * h, base, guess, h * gamma, c, tx, ty, td, tn, scales, t0, dt, xs, vs,
-                                inv_scale, inv, tol, 8, ys[st], ks[st], res, delta, nosig, stats)
+                                inv_scale, inv, tol, 8, y_stage, k_work, ks, st, res, delta, nosig, stats)
                     if it < 0:
                         worst = -1
                         break
@@ -287,11 +290,13 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                         if not math.isfinite(base[i]):
                             return _failure(NOT_FINITE, y, c), t
                     t = t + h
-                    y[:] = base
-                    kp[:, :] = ks
+                    for i in range(n):
+                        y[i] = base[i]
+                        for m in range(ns):
+                            kp[m, i] = ks[m, i]
+                        if stiffly_accurate:
+                            f[i] = ks[ns - 1, i]
                     h_prev = h
-                    if stiffly_accurate:
-                        f[:] = ks[ns - 1]
                     f_valid = stiffly_accurate
                     jac_fresh = False
                     if worst > 3:  # slow convergence: refresh J (about an exact f) for the next step
@@ -374,7 +379,8 @@ def integrate(model: CompiledModel, y0: np.ndarray, drive_grid: tuple, t_start: 
     status, t_end = _integrate(y0, float(t_start), int(n_out), int(substeps),
                                1.0 / out_rate, model.constants, model.table_x, model.table_y, model.table_d,
                                model.table_n, model.scales, float(t0), float(dt), xs, vs, model.state_scale,
-                               float(newton_tol), int(out_start), signals, stats, *METHODS[method])
+                               float(newton_tol), int(out_start), signals, stats, *METHODS[method],
+                               *_workspace(len(y0), len(METHODS[method][2]), N_SIGNALS))
     return status, t_end, signals
 
 

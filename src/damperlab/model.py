@@ -219,7 +219,7 @@ def evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, dy, sig):
     m_res = m_total - m_reb - m_com
     p_res = damper.reserve_pressure(m_res, m_gas, v_res, oil_term, gas_term, rt_m, p0, K)
     q_piston, q_base, q_rg = damper.valve_flows(p_reb, p_com, p_res, tx, ty, td, tn, scales, delta)
-    rho_res = 1.0 / (oil_term * math.exp(-(p_res - p0) / K) + gas_term / p_res)
+    rho_res = 1.0 / emulsion_specific_volume(p_res, rho0, K, p0, x_g, rt_m)
     dm_reb, dm_com, dm_res = damper.mass_rates(q_piston, q_base, q_rg, m_reb / vol_reb, m_com / vol_com, rho_res)
     f_fric = tanh_friction(v_p - v_rod, f_max, v_ref)
     f_d = damper.damper_force(p_reb, p_com, p0, a_reb, a_rod, a_com, f_fric)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import time as _time
 from importlib.metadata import PackageNotFoundError, version
 
@@ -17,6 +18,7 @@ from .solver import DEFAULT_METHOD, STATUS_MESSAGES, integrate
 CHUNK_SECONDS = 1.0  # the integration runs in chunks of this length (progress, fixed so results never depend on it)
 
 
+@functools.cache
 def package_version() -> str:
     try:
         return version("damperlab")
@@ -88,10 +90,10 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
         done += n
         if progress is not None:
             progress(done / rate, total / rate)
-    signals = np.concatenate(pieces) if pieces else np.empty((0, len(SIGNAL_NAMES)))
+    signals = np.concatenate([p.T for p in pieces], axis=1) if pieces else np.empty((len(SIGNAL_NAMES), 0))
     bad = ~np.isfinite(signals)
     if bad.any():
-        i, j = np.argwhere(bad)[0]
+        j, i = np.argwhere(bad)[0]
         raise SimulationError(f"signal {SIGNAL_NAMES[j]} is not finite at t = {i / rate:.5f} s", time=i / rate)
     elapsed = _time.perf_counter() - start
     attrs = {"drive": type(drive).__name__, "drive_settings": drive_settings(drive), "output_rate": rate,
@@ -99,7 +101,7 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
              "solver": f"{method} fixed step (numba)", "run_time": elapsed,
              "parameter_hash": parameter_hash(params), "damperlab_version": package_version(),
              "n_states": N_STATES}
-    return SimulationResult(np.arange(n_window) / rate, {name: signals[:, i].copy() for i, name in
+    return SimulationResult(np.arange(n_window) / rate, {name: signals[i] for i, name in
                                                           enumerate(SIGNAL_NAMES)}, dict(SIGNALS), params, attrs)
 
 

@@ -39,7 +39,8 @@ def _tableau(gamma, a, b, c, stiffly_accurate):
             for j, xj in enumerate(nodes):
                 if j != i:
                     w[s, i] *= (target - xj) / (xi - xj)
-    return (float(gamma), np.asarray(a, dtype=float), np.asarray(b, dtype=float), c, w, bool(stiffly_accurate))
+    # the weights as a tuple: its length is part of the compiled type, so the stage loops have known lengths
+    return (float(gamma), np.asarray(a, dtype=float), tuple(float(x) for x in b), c, w, bool(stiffly_accurate))
 
 
 _G3 = 0.43586652150845899942  # Alexander (1977): L-stable, stiffly accurate, order 3
@@ -148,6 +149,32 @@ def _newton_matrix(jac, h, gamma, scale, inv, lu, piv, col):
 
 
 @jit
+def _matvec(inv, x, out):
+    """``out`` = Mx for ``inv`` = Mᵀ, four rows at a time in registers (the solver's hot spot)."""
+    n = N_STATES
+    i = 0
+    while i + 4 <= n:
+        a0 = a1 = a2 = a3 = 0.0
+        for j in range(n):
+            r = x[j]
+            a0 += inv[j, i] * r
+            a1 += inv[j, i + 1] * r
+            a2 += inv[j, i + 2] * r
+            a3 += inv[j, i + 3] * r
+        out[i] = a0
+        out[i + 1] = a1
+        out[i + 2] = a2
+        out[i + 3] = a3
+        i += 4
+    while i < n:
+        a0 = 0.0
+        for j in range(n):
+            a0 += inv[j, i] * x[j]
+        out[i] = a0
+        i += 1
+
+
+@jit
 def _stage(t, base, guess, hg, c, tx, ty, td, tn, scales, t0, dt, xs, vs, inv_scale, inv, tol, max_iter,
            y_out, k_out, ks, row, res, delta, sig, stats):
     """Solve Y = base + hγ·f(t, Y) (``hg`` = hγ) by simplified Newton; returns iterations used or −1.
@@ -157,7 +184,7 @@ def _stage(t, base, guess, hg, c, tx, ty, td, tn, scales, t0, dt, xs, vs, inv_sc
     stage derivative goes to ``ks[row]``; ``y_out`` and ``k_out`` are work arrays. (Copies are
     element loops: numba's slice assignment costs more than a Newton iteration's algebra.)
     """
-    n = base.shape[0]
+    n = N_STATES  # a compile-time constant: loops of known length unroll
     for i in range(n):
         y_out[i] = guess[i]
     prev = 1e300
@@ -166,11 +193,7 @@ def _stage(t, base, guess, hg, c, tx, ty, td, tn, scales, t0, dt, xs, vs, inv_sc
         stats[0] += 1
         for i in range(n):
             res[i] = base[i] + hg * k_out[i] - y_out[i]
-            delta[i] = 0.0
-        for j in range(n):  # delta = (I − hγJ)⁻¹ res, column by column (independent accumulations)
-            r = res[j]
-            for i in range(n):
-                delta[i] += inv[j, i] * r
+        _matvec(inv, res, delta)
         norm = 0.0
         for i in range(n):
             y_out[i] += delta[i]
@@ -220,8 +243,8 @@ def _workspace(n, ns, n_signals):
 def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale,
                tol, out_start, signals, stats, gamma, a, b, cc, w, stiffly_accurate,
                vecs, mats, stages, piv, sig, nosig, h_stack):
-    n = y0.shape[0]
-    ns = b.shape[0]
+    n = N_STATES
+    ns = len(b)
     y = y0  # advanced in place: the caller's array holds the final state
     f = vecs[0]  # f(t, y), valid when f_valid
     col, wy, wf, y_stage, k_work, base, guess, res, delta, inv_scale = (vecs[1], vecs[2], vecs[3], vecs[4], vecs[5],
@@ -244,7 +267,7 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
         if k >= out_start:
             evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, wf, sig)
             for i in range(sig.shape[0]):
-                signals[k - out_start, i] = sig[i]
+                signals[i, k - out_start] = sig[i]
         for sub in range(substeps):
             t_end = t_start + (k * substeps + sub + 1) * (out_dt / substeps)
             depth = 0
@@ -370,9 +393,10 @@ def integrate(model: CompiledModel, y0: np.ndarray, drive_grid: tuple, t_start: 
     t_fail : float
         Time reached [s] (the failure time when status != 0).
     signals : ndarray, shape (n_out, N_SIGNALS)
+        A transposed view: each signal is contiguous in memory.
     """
     t0, dt, xs, vs = drive_grid
-    signals = np.full((n_out, N_SIGNALS), np.nan)
+    signals = np.empty((N_SIGNALS, n_out))  # written one sample (column) at a time
     stats = np.zeros(3, dtype=np.int64) if stats is None else stats
     if method not in METHODS:
         raise InputError(f"unknown solver method {method!r}; choose one of {sorted(METHODS)}")
@@ -381,7 +405,7 @@ def integrate(model: CompiledModel, y0: np.ndarray, drive_grid: tuple, t_start: 
                                model.table_n, model.scales, float(t0), float(dt), xs, vs, model.state_scale,
                                float(newton_tol), int(out_start), signals, stats, *METHODS[method],
                                *_workspace(len(y0), len(METHODS[method][2]), N_SIGNALS))
-    return status, t_end, signals
+    return status, t_end, signals.T
 
 
 def rhs_function(model: CompiledModel, drive_grid: tuple):

@@ -15,10 +15,31 @@ import math
 from ._jit import jit
 
 
+_C3, _C4, _C5, _C6 = 1.0 / 6.0, 1.0 / 24.0, 1.0 / 120.0, 1.0 / 720.0  # Taylor coefficients (no divisions at run time)
+_L3, _L6, _L7 = 1.0 / 3.0, 1.0 / 6.0, 1.0 / 7.0
+
+
+@jit
+def _exp(x):
+    """exp(x); a degree-6 Taylor polynomial for |x| < 1e-3 (truncation < 2e-21, below round-off)."""
+    if abs(x) < 1e-3:
+        return 1.0 + x * (1.0 + x * (0.5 + x * (_C3 + x * (_C4 + x * (_C5 + x * _C6)))))
+    return math.exp(x)
+
+
+@jit
+def _log(r):
+    """log(r); a degree-7 series in r − 1 for |r − 1| < 1e-3 (truncation < 2e-22)."""
+    z = r - 1.0
+    if abs(z) < 1e-3:
+        return z * (1.0 - z * (0.5 - z * (_L3 - z * (0.25 - z * (0.2 - z * (_L6 - z * _L7))))))
+    return math.log(r)
+
+
 @jit
 def oil_density(p, rho0, bulk_modulus, p0):
     """Density of gas-free oil [kg/m^3] at absolute pressure ``p`` [Pa]: ρ0·exp((p − p0)/K)."""
-    return rho0 * math.exp((p - p0) / bulk_modulus)
+    return rho0 * _exp((p - p0) / bulk_modulus)
 
 
 @jit
@@ -60,34 +81,36 @@ def solve_volume_pressure(volume, oil_term, gas_term, p0, bulk_modulus):
     and gas_term = (m_N2 + m_emu·x_g)·R·T/M. The left side is convex and decreasing in p,
     so Newton's method from a lower bound converges monotonically; where the gas dominates
     the iteration runs in u = 1/p, where the left side is concave and increasing (again
-    monotone). Stops once a step is below 1e-10 of the value, which with quadratic
-    convergence leaves an error at round-off.
+    monotone). Stops after a step s below 1e-7 of the value: the error Newton leaves is
+    |h''/2h'|·s² and |h''/h'| <= 2/p (2/u), so below 1e-14 of the value. The exponential is evaluated relative to the
+    starting point, where it is known, so that the small steps of the iteration need
+    only a polynomial (:func:`_exp`): this law is the costliest part of the model.
     """
-    if gas_term <= 0.0:
-        return p0 - bulk_modulus * math.log(volume / oil_term)
-    p_gas = gas_term / volume  # lower bound: the gas alone at the full volume
     ratio = volume / oil_term
-    p_oil = p0 - bulk_modulus * math.log(ratio) if ratio > 0.0 else -1.0
+    if gas_term <= 0.0:
+        return p0 - bulk_modulus * _log(ratio)
+    inv_k = 1.0 / bulk_modulus
+    p_gas = gas_term / volume  # lower bound: the gas alone at the full volume
+    p_oil = p0 - bulk_modulus * _log(ratio) if ratio > 0.0 else -1.0
     if p_oil > p_gas:
         # oil-dominated: Newton in p from the lower bound p_oil, where the oil term equals the
-        # volume, so the first step needs no exponential
-        p = p_oil + (gas_term / p_oil) / (volume / bulk_modulus + gas_term / (p_oil * p_oil))
+        # volume (so there the exponential is known: oil_term·exp(−(p − p0)/K) = volume·exp(−(p − p_oil)/K))
+        r = 1.0 / p_oil
+        p = p_oil + (gas_term * r) / (volume * inv_k + gas_term * r * r)
         for _ in range(100):
-            e = oil_term * math.exp(-(p - p0) / bulk_modulus)
-            h = e + gas_term / p - volume
-            dh = -e / bulk_modulus - gas_term / (p * p)
-            step = h / dh
+            r = 1.0 / p
+            e = volume * _exp((p_oil - p) * inv_k)
+            step = (e + gas_term * r - volume) / (-e * inv_k - gas_term * r * r)
             p -= step
-            if abs(step) <= 1e-10 * p:  # quadratic convergence: the last step left ~1e-20
+            if abs(step) <= 1e-7 * p:  # quadratic convergence: the error left is below 1e-14·p
                 break
         return p
     u = 1.0 / p_gas  # gas-dominated: Newton in u = 1/p from an upper bound of u
+    e_gas = oil_term * math.exp((p0 - p_gas) * inv_k)  # the oil term at the start
     for _ in range(100):
-        e = oil_term * math.exp(-(1.0 / u - p0) / bulk_modulus)
-        f = e + gas_term * u - volume
-        df = e / (bulk_modulus * u * u) + gas_term
-        step = f / df
+        e = e_gas * _exp((p_gas - 1.0 / u) * inv_k)
+        step = (e + gas_term * u - volume) / (e * inv_k / (u * u) + gas_term)
         u -= step
-        if abs(step) <= 1e-10 * u:
+        if abs(step) <= 1e-7 * u:
             break
     return 1.0 / u

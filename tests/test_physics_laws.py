@@ -32,6 +32,21 @@ def test_pressure_inversion_is_exact(x_g, p):
     assert p_back == pytest.approx(p, rel=1e-11)
 
 
+@pytest.mark.parametrize("oil_volume,p", [(1e-4, 5e5), (1e-4, 1.05e5), (1.9e-4, 3e6), (1e-4, 5e4), (1e-6, 2e5)])
+def test_reserve_pressure_inversion_is_exact(oil_volume, p):
+    """Gas-dominated branch: nitrogen charge beside the reserve oil, from near-empty to nearly full."""
+    gas = 0.05 * RT_M * 1e-3  # 50 mg of nitrogen [J]
+    v = oil_volume * math.exp(-(p - P0) / K) + gas / p
+    assert solve_volume_pressure(v, oil_volume, gas, P0, K) == pytest.approx(p, rel=1e-11)
+
+
+@pytest.mark.parametrize("x", [0.0, 1e-12, -3e-6, 9.9e-4, -9.9e-4, 1.1e-3, -0.5, 2.0])
+def test_series_exp_and_log_match_the_library(x):
+    from damperlab.physics.fluid import _exp, _log
+    assert _exp(x) == pytest.approx(math.exp(x), rel=4e-16, abs=0)
+    assert _log(math.exp(x)) == pytest.approx(x, rel=1e-12, abs=2e-16)
+
+
 def test_effective_bulk_modulus_falls_with_pressure():
     # docs/model.md: ~1.6e9 Pa at 5 bar, ~4e8 Pa at 0.2 bar for zeta = 1e-8
     assert effective_bulk_modulus(5e5, RHO0, K, P0, 1e-8, RT_M) == pytest.approx(1.59e9, rel=0.01)

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import math
 
+from numba import config
+
 from ._jit import jit
 
 
@@ -34,6 +36,10 @@ def _log(r):
     if abs(z) < 1e-3:
         return z * (1.0 - z * (0.5 - z * (_L3 - z * (0.25 - z * (0.2 - z * (_L6 - z * _L7))))))
     return math.log(r)
+
+
+if config.DISABLE_JIT:  # interpreted (the benchmark's pure-Python baseline): the library functions are faster
+    _exp, _log = math.exp, math.log
 
 
 @jit
@@ -80,37 +86,41 @@ def solve_volume_pressure(volume, oil_term, gas_term, p0, bulk_modulus):
     and gas_term = x_g·R·T/M; the reserve uses volume = V_res with oil_term = m_emu(1 − x_g)/ρ0
     and gas_term = (m_N2 + m_emu·x_g)·R·T/M. The left side is convex and decreasing in p,
     so Newton's method from a lower bound converges monotonically; where the gas dominates
-    the iteration runs in u = 1/p, where the left side is concave and increasing (again
-    monotone). Stops after a step s below 1e-7 of the value: the error Newton leaves is
-    |h''/2h'|·s² and |h''/h'| <= 2/p (2/u), so below 1e-14 of the value. The exponential is evaluated relative to the
-    starting point, where it is known, so that the small steps of the iteration need
-    only a polynomial (:func:`_exp`): this law is the costliest part of the model.
+    the iteration runs in u = 1/p, where the left side is concave and increasing. Stops
+    after a step s below 1e-7 of the value: the error Newton leaves is |h''/2h'|·s² with
+    |h''/h'| <= 2/p (2/u), so below 1e-14 of the value. The exponential is evaluated
+    relative to the starting point, where it is known, so that the small steps of the
+    iteration need only a polynomial (:func:`_exp`): this law is the costliest of the model.
     """
     ratio = volume / oil_term
     if gas_term <= 0.0:
         return p0 - bulk_modulus * _log(ratio)
     inv_k = 1.0 / bulk_modulus
-    p_gas = gas_term / volume  # lower bound: the gas alone at the full volume
     p_oil = p0 - bulk_modulus * _log(ratio) if ratio > 0.0 else -1.0
-    if p_oil > p_gas:
+    if p_oil * volume > gas_term:  # p_oil above the gas-alone pressure gas_term/volume
         # oil-dominated: Newton in p from the lower bound p_oil, where the oil term equals the
-        # volume (so there the exponential is known: oil_term·exp(−(p − p0)/K) = volume·exp(−(p − p_oil)/K))
-        r = 1.0 / p_oil
-        p = p_oil + (gas_term * r) / (volume * inv_k + gas_term * r * r)
+        # volume, so that there oil_term·exp(−(p − p0)/K) = volume·exp(−(p − p_oil)/K);
+        # each step h/h' is written with a single division
+        p = p_oil + gas_term * p_oil / (volume * p_oil * p_oil * inv_k + gas_term)
         for _ in range(100):
-            r = 1.0 / p
             e = volume * _exp((p_oil - p) * inv_k)
-            step = (e + gas_term * r - volume) / (-e * inv_k - gas_term * r * r)
+            step = p * (e * p + gas_term - volume * p) / (-e * p * p * inv_k - gas_term)
             p -= step
             if abs(step) <= 1e-7 * p:  # quadratic convergence: the error left is below 1e-14·p
                 break
         return p
-    u = 1.0 / p_gas  # gas-dominated: Newton in u = 1/p from an upper bound of u
-    e_gas = oil_term * math.exp((p0 - p_gas) * inv_k)  # the oil term at the start
+    # gas-dominated: Newton in u = 1/p, where the left side is concave and increasing, so it
+    # converges from either side (monotonically after the first step); written in p, one
+    # division per step. It starts from the gas filling what the oil leaves at p_ref, the
+    # pressure the gas would have beside uncompressed oil (p_ref >= p when p >= p0).
+    p_ref = gas_term / (volume - oil_term) if volume > oil_term else gas_term / volume
+    e_ref = oil_term * math.exp((p0 - p_ref) * inv_k)  # the oil term at p_ref
+    p = gas_term / (volume - e_ref) if volume > e_ref else gas_term / volume
     for _ in range(100):
-        e = e_gas * _exp((p_gas - 1.0 / u) * inv_k)
-        step = (e + gas_term * u - volume) / (e * inv_k / (u * u) + gas_term)
-        u -= step
-        if abs(step) <= 1e-7 * u:
+        e = e_ref * _exp((p_ref - p) * inv_k)
+        p_next = (e * inv_k * p * p + gas_term) / (e * inv_k * p + volume - e)
+        converged = abs(p_next - p) <= 1e-7 * p_next
+        p = p_next
+        if converged:
             break
-    return 1.0 / u
+    return p

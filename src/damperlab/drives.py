@@ -128,6 +128,7 @@ class RandomDrive(Drive):
         power = np.sum(np.abs(coef) ** 2) / 2.0  # mean square of sum |c| cos(w t + phi)
         object.__setattr__(self, "_freq", k / self.duration)
         object.__setattr__(self, "_coef", coef * self.rms / math.sqrt(power))
+        object.__setattr__(self, "_periods", {})
 
     @classmethod
     def from_test(cls, test) -> "RandomDrive":
@@ -157,10 +158,12 @@ class RandomDrive(Drive):
         bins = np.rint(self._freq * self.duration).astype(np.int64)
         if bins.max() >= n // 2:
             raise InputError(f"RandomDrive: band edge {self.band[1]!r} Hz is not below the grid's Nyquist frequency")
-        spectrum = np.zeros(n // 2 + 1, dtype=complex)
-        spectrum[bins] = self._coef * (n / 2)
-        x = np.fft.irfft(spectrum, n)
-        v = np.fft.irfft(spectrum * (2j * np.pi * np.arange(n // 2 + 1) / self.duration), n)
+        if n not in self._periods:  # one period per grid, kept: simulations of one drive reuse it
+            spectrum = np.zeros(n // 2 + 1, dtype=complex)
+            spectrum[bins] = self._coef * (n / 2)
+            self._periods[n] = (np.fft.irfft(spectrum, n),
+                                np.fft.irfft(spectrum * (2j * np.pi * np.arange(n // 2 + 1) / self.duration), n))
+        x, v = self._periods[n]
         return x[index], v[index]
 
 

@@ -146,10 +146,8 @@ def compile_parameters(params: Parameters) -> CompiledModel:
 def evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, dy, sig):
     """Right-hand side ``dy`` = f(t, y) and, in ``sig``, every named signal (order of SIGNALS).
 
-    Pass an empty ``sig`` to skip the signals.
-
-    Returns the smaller of the two working-chamber volumes over its initial value (< 0 means
-    the stroke left the damper; the volumes are then floored so the call stays finite).
+    Pass an empty ``sig`` to skip the signals. A stroke beyond the damper (a working-chamber
+    volume <= 0) floors the volumes so that the call stays finite; the solver reports it.
     """
     K = c[0]
     rho0 = c[1]
@@ -208,8 +206,7 @@ def evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, dy, sig):
     # damper
     stroke = x_rod - x_p
     vol_reb, vol_com = damper.chamber_volumes(stroke, v_reb0, v_com0, a_reb, a_com)
-    margin = min(vol_reb / v_reb0, vol_com / v_com0)
-    if margin <= 0.0:
+    if vol_reb <= 0.0 or vol_com <= 0.0:  # the stroke left the damper: floored, so the call stays finite
         vol_reb = max(vol_reb, 1e-3 * v_reb0)
         vol_com = max(vol_com, 1e-3 * v_com0)
     oil_term = (1.0 - x_g) / rho0
@@ -249,7 +246,7 @@ def evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, dy, sig):
     dy[11] = dm_res
 
     if sig.shape[0] == 0:  # the solver's Newton iterations need the derivatives only
-        return margin
+        return
     sig[0] = x_cmd
     sig[1] = v_cmd
     sig[2] = x_rod
@@ -286,7 +283,6 @@ def evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, dy, sig):
     sig[33] = x_v
     sig[34] = u
     sig[35] = err
-    return margin
 
 
 def equilibrium_state(params: Parameters, model: CompiledModel) -> np.ndarray:

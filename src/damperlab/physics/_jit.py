@@ -8,4 +8,4 @@ a solver step (measured with ``perf``; see benchmarks/simulate.py for the effect
 
 from numba import njit
 
-jit = njit(cache=True, fastmath=False, error_model="numpy", _nrt=False)
+jit = njit(cache=True, fastmath={"arcp", "contract"}, error_model="numpy", _nrt=False)

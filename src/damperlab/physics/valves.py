@@ -9,6 +9,7 @@ over ``delta`` so that it is exactly zero and C¹ at Δp = 0 and monotone (docs/
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -98,14 +99,21 @@ def table_arrays(delta_p, flow):
     Returns
     -------
     x, y, d : ndarray
-        Δp [Pa], q [m^3/s] and dq/dΔp [m^3/(s Pa)] at the points.
+        Δp [Pa], q [m^3/s] and dq/dΔp [m^3/(s Pa)] at the points (read-only, shared).
     """
-    x = np.asarray(delta_p, dtype=float)
-    y = np.asarray(flow, dtype=float)
+    return _table_arrays(tuple(float(v) for v in delta_p), tuple(float(v) for v in flow))
+
+
+@functools.lru_cache(maxsize=64)
+def _table_arrays(delta_p, flow):
+    x = np.array(delta_p)
+    y = np.array(flow)
     if len(x) == 2:
         d = np.full(2, (y[1] - y[0]) / (x[1] - x[0]))
     else:
         d = PchipInterpolator(x, y).derivative()(x)
+    for a in (x, y, d):
+        a.flags.writeable = False
     return x, y, d
 
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 from scipy.integrate import solve_ivp
 
 from .errors import InputError
@@ -28,13 +29,14 @@ from .physics._jit import jit
 def _tableau(gamma, a, b, c, stiffly_accurate):
     """Arrays of an SDIRK method, plus the weights of its stage predictor.
 
-    The predictor extrapolates the previous step's stage derivatives (at times c − 1, in
-    units of the step) to this step's stage times by a Lagrange polynomial.
+    The predictor of stage s is the Lagrange polynomial through the latest derivative of
+    each stage index — this step's stages m < s (at times c_m, in units of the step) and
+    the previous step's stages m >= s (at c_m − 1) — evaluated at c_s.
     """
     c = np.asarray(c, dtype=float)
-    nodes = c - 1.0
     w = np.ones((len(c), len(c)))
     for s, target in enumerate(c):
+        nodes = np.where(np.arange(len(c)) < s, c, c - 1.0)
         for i, xi in enumerate(nodes):
             for j, xj in enumerate(nodes):
                 if j != i:
@@ -174,7 +176,14 @@ def _matvec(inv, x, out):
         i += 1
 
 
-@jit
+# The Newton stage is inlined into the integrator, with its own inlined copy of the model:
+# numba passes each array argument as seven machine words, so a call with ~25 arrays costs
+# as much as a third of the model's arithmetic (measured by benchmarks/simulate.py).
+_inline = njit(fastmath={"arcp", "contract"}, error_model="numpy", _nrt=False, inline="always")
+_evaluate_inline = _inline(evaluate.py_func)
+
+
+@_inline
 def _stage(t, base, guess, hg, c, tx, ty, td, tn, scales, t0, dt, xs, vs, inv_scale, inv, tol, max_iter,
            y_out, k_out, ks, row, res, delta, sig, stats):
     """Solve Y = base + hγ·f(t, Y) (``hg`` = hγ) by simplified Newton; returns iterations used or −1.
@@ -189,7 +198,7 @@ def _stage(t, base, guess, hg, c, tx, ty, td, tn, scales, t0, dt, xs, vs, inv_sc
         y_out[i] = guess[i]
     prev = 1e300
     for it in range(max_iter):
-        evaluate(t, y_out, c, tx, ty, td, tn, scales, t0, dt, xs, vs, k_out, sig)
+        _evaluate_inline(t, y_out, c, tx, ty, td, tn, scales, t0, dt, xs, vs, k_out, sig)
         stats[0] += 1
         for i in range(n):
             res[i] = base[i] + hg * k_out[i] - y_out[i]
@@ -283,7 +292,7 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                     f_valid = True
                 worst = 0
                 for st in range(ns):
-                    # stage predictor: last step's stage derivatives extrapolated, else the latest derivative
+                    # stage predictor: the latest stage derivatives extrapolated, else the latest derivative
                     for i in range(n):
                         acc = 0.0
                         for m in range(st):
@@ -292,7 +301,7 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                         if extrapolate:
                             pred = 0.0
                             for m in range(ns):
-                                pred += w[st, m] * kp[m, i]
+                                pred += w[st, m] * (ks[m, i] if m < st else kp[m, i])
                         elif st > 0:
                             pred = ks[st - 1, i]
                         else:

@@ -57,3 +57,30 @@ def test_error_shrinks_with_step():
             for s in (2, 4, 8)]
     assert errs[0] > errs[1] > errs[2]
     assert errs[0] / errs[2] > 8.0  # third order: 64x in theory; kinks of the valve tables lower it
+
+
+def test_interpreted_model_matches_the_compiled_one():
+    """The benchmark's pure-Python baseline runs the same model code with numba disabled."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    from damperlab.solver import rhs_function
+
+    code = ("import json, numpy as np, damperlab as dl\n"
+            "from damperlab.model import compile_parameters, equilibrium_state\n"
+            "from damperlab.solver import rhs_function\n"
+            "p = dl.default_parameters(); m = compile_parameters(p); y = equilibrium_state(p, m)\n"
+            "y[1] += 0.2; y[4] *= 1.001; grid = dl.RandomDrive(duration=1.0, seed=3).samples(2000.0, 0.1)\n"
+            "print(json.dumps(rhs_function(m, grid)(0.3, y).tolist()))\n")
+    run = subprocess.run([sys.executable, "-c", code], env=dict(os.environ, NUMBA_DISABLE_JIT="1"),
+                         capture_output=True, text=True, check=True)
+    interpreted = np.array(json.loads(run.stdout))
+    m = compile_parameters(P)
+    y = equilibrium_state(P, m)
+    y[1] += 0.2
+    y[4] *= 1.001
+    compiled = rhs_function(m, dl.RandomDrive(duration=1.0, seed=3).samples(2000.0, 0.1))(0.3, y)
+    assert np.allclose(interpreted, compiled, rtol=1e-9, atol=1e-12 * np.abs(compiled).max())
+    assert np.abs(compiled[1]) > 1.0  # a real acceleration, not a rest state

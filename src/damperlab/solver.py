@@ -180,7 +180,7 @@ def _matvec(inv, x, out):
 # numba passes each array argument as seven machine words, so a call with ~25 arrays costs
 # as much as a third of the model's arithmetic (measured by benchmarks/simulate.py).
 _inline = njit(fastmath={"arcp", "contract"}, error_model="numpy", _nrt=False, inline="always")
-_evaluate_inline = _inline(evaluate.py_func)
+_evaluate_inline = _inline(getattr(evaluate, "py_func", evaluate))  # plain function under NUMBA_DISABLE_JIT
 
 
 @_inline

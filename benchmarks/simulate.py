@@ -6,7 +6,7 @@ tight-tolerance reference of the same model (max over the 0–500 Hz bins, dB); 
 model through ``scipy.integrate.solve_ivp`` (LSODA) with a pure-Python right-hand side — the
 model code run with numba disabled — timed in this run, with the speed ratio.
 
-Usage: python benchmarks/simulate.py [--runs 5] [--skip-baseline]
+Usage: python benchmarks/simulate.py [--runs 5] [--baseline-runs 3] [--skip-baseline]
 """
 
 from __future__ import annotations
@@ -67,6 +67,7 @@ def log_psd_error_db(a, b):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument("--baseline-runs", type=int, default=3)
     parser.add_argument("--skip-baseline", action="store_true")
     args = parser.parse_args()
 
@@ -113,20 +114,24 @@ def main() -> None:
 
     if args.skip_baseline:
         return
+    base_times = []
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "acc.npy")
         env = dict(os.environ, NUMBA_DISABLE_JIT="1")
         child = CHILD_BASELINE.replace("OUT", repr(out))
-        run = subprocess.run([sys.executable, "-c", child], env=env, capture_output=True, text=True, check=True)
-        info = json.loads(run.stdout.strip().splitlines()[-1])
+        for _ in range(args.baseline_runs):
+            run = subprocess.run([sys.executable, "-c", child], env=env, capture_output=True, text=True, check=True)
+            info = json.loads(run.stdout.strip().splitlines()[-1])
+            base_times.append(info["seconds"])
         base_acc = np.load(out)
+    base = statistics.median(base_times)
     n = min(len(base_acc), len(reference["rod_acceleration"]))
     base_err = log_psd_error_db(base_acc[:n], reference["rod_acceleration"][:n])
-    print(f"pure-Python baseline: solve_ivp LSODA rtol 1e-6, model code with numba disabled: "
-          f"{info['seconds']:.1f} s ({info['nfev']} rhs calls, status {info['status']}), "
-          f"PSD error {base_err:.4f} dB")
-    print(f"  speed ratio baseline / damperlab: {info['seconds'] / median:.0f}x (default), "
-          f"{info['seconds'] / fast_median:.0f}x (sdirk2)")
+    print(f"pure-Python baseline: solve_ivp LSODA rtol 1e-6, model code with numba disabled: median "
+          f"{base:.1f} s of {len(base_times)} (min {min(base_times):.1f}, max {max(base_times):.1f}; "
+          f"{info['nfev']} rhs calls, status {info['status']}), PSD error {base_err:.4f} dB")
+    print(f"  speed ratio baseline / damperlab (medians): {base / median:.0f}x (default), "
+          f"{base / fast_median:.0f}x (sdirk2)")
 
 
 if __name__ == "__main__":

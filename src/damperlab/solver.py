@@ -24,7 +24,7 @@ from scipy.integrate import solve_ivp
 
 from .errors import InputError
 from .model import N_SIGNALS, N_STATES, CompiledModel, evaluate
-from .physics._jit import jit
+from .physics._jit import OPTIONS, jit
 
 def _tableau(gamma, a, b, c, stiffly_accurate):
     """Arrays of an SDIRK method, plus the weights of its stage predictor.
@@ -179,7 +179,7 @@ def _matvec(inv, x, out):
 # The Newton stage is inlined into the integrator, with its own inlined copy of the model:
 # numba passes each array argument as seven machine words, so a call with ~25 arrays costs
 # as much as a third of the model's arithmetic (measured by benchmarks/simulate.py).
-_inline = njit(fastmath={"arcp", "contract"}, error_model="numpy", _nrt=False, inline="always")
+_inline = njit(inline="always", **OPTIONS)
 _evaluate_inline = _inline(getattr(evaluate, "py_func", evaluate))  # plain function under NUMBA_DISABLE_JIT
 
 

@@ -49,7 +49,7 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
         Newton tolerance of the implicit stages, in units of each state's scale.
     method : str
         Integrator: ``"sdirk3"`` (default; three stages, L-stable) or ``"sdirk2"`` (two stages,
-        A-stable, about 1.5× faster, larger error; see ``benchmarks/simulate.py``).
+        A-stable, 1.2–1.5× faster, about four times the error; see ``benchmarks/simulate.py``).
     progress : callable, optional
         Called as ``progress(done, total)`` in simulated seconds after each chunk.
 

@@ -55,15 +55,6 @@ print(json.dumps({"seconds": elapsed, "status": int(sol.status), "nfev": int(sol
 """
 
 
-def log_psd_error_db(a, b):
-    from damperlab.spectra import welch_psd
-
-    f, pa = welch_psd(a, 2000.0)
-    _, pb = welch_psd(b, 2000.0)
-    keep = f <= 500.0
-    return float(np.max(np.abs(10 * np.log10(pa[keep] / pb[keep]))))
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5)
@@ -81,6 +72,7 @@ def main() -> None:
     print(f"cached (second process):               import {warm_import:.2f} s + first call {warm_first:.2f} s")
 
     import damperlab as dl
+    from damperlab.spectra import psd_difference_db
 
     p = dl.default_parameters()
     drive = dl.RandomDrive.from_test(p.test)
@@ -100,7 +92,7 @@ def main() -> None:
     t = time.perf_counter()
     reference = dl.simulate(p, drive, substeps=32, newton_tol=1e-9)
     print(f"tight reference (SDIRK3, 64 kHz, newton_tol 1e-9): {time.perf_counter() - t:.2f} s")
-    err = log_psd_error_db(result["rod_acceleration"], reference["rod_acceleration"])
+    err = psd_difference_db(result["rod_acceleration"], reference["rod_acceleration"])
     print(f"  rod-acceleration log-PSD error, max over 0-500 Hz bins: {err:.4f} dB")
     fast_times = []
     for _ in range(args.runs):
@@ -110,7 +102,7 @@ def main() -> None:
     fast_median = statistics.median(fast_times)
     print(f"option method='sdirk2' (two stages): median {fast_median:.3f} s, "
           f"{p.test.duration / fast_median:.1f}x real time, PSD error "
-          f"{log_psd_error_db(fast['rod_acceleration'], reference['rod_acceleration']):.4f} dB")
+          f"{psd_difference_db(fast['rod_acceleration'], reference['rod_acceleration']):.4f} dB")
 
     if args.skip_baseline:
         return
@@ -126,7 +118,7 @@ def main() -> None:
         base_acc = np.load(out)
     base = statistics.median(base_times)
     n = min(len(base_acc), len(reference["rod_acceleration"]))
-    base_err = log_psd_error_db(base_acc[:n], reference["rod_acceleration"][:n])
+    base_err = psd_difference_db(base_acc[:n], reference["rod_acceleration"][:n])
     print(f"pure-Python baseline: solve_ivp LSODA rtol 1e-6, model code with numba disabled: median "
           f"{base:.1f} s of {len(base_times)} (min {min(base_times):.1f}, max {max(base_times):.1f}; "
           f"{info['nfev']} rhs calls, status {info['status']}), PSD error {base_err:.4f} dB")

@@ -44,6 +44,21 @@ def test_simulate_writes_result_summary_and_figures(tmp_path):
     assert len(back.time) == 2000
 
 
+def test_simulate_solver_options_and_accuracy_check(tmp_path, capsys):
+    out = tmp_path / "sim"
+    assert main(["simulate", "--set", "test.duration=1.0", "--method", "sdirk2", "--substeps", "4",
+                 "--newton-tol", "3e-4", "--check-accuracy", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    err = summary["solver_error"]
+    assert err["reference_substeps"] == 16 and err["reference_newton_tol"] == pytest.approx(3e-7)
+    assert 0.0 < err["rod_acceleration_psd_error_dB"] < 0.5
+    assert "solver error: rod-acceleration PSD within" in capsys.readouterr().out
+    back = dl.SimulationResult.load(out / "result.nc")
+    assert back.attrs["substeps"] == 4 and back.attrs["solver"].startswith("sdirk2")
+    r = run_cli("simulate", "--substeps", "0", "--out", str(tmp_path / "bad"))
+    assert r.returncode == 2 and "--substeps 0" in r.stderr and "Traceback" not in r.stderr
+
+
 def test_sine_drive_option(tmp_path):
     assert main(["simulate", "--drive", "sine", "--amplitude", "0.005", "--frequency", "2", "--cycles", "2",
                  "--out", str(tmp_path)]) == 0

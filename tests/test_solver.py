@@ -6,24 +6,17 @@ import pytest
 import damperlab as dl
 from damperlab.model import compile_parameters, equilibrium_state, SIGNAL_NAMES
 from damperlab.solver import integrate, integrate_reference
-from damperlab.spectra import welch_psd
+from damperlab.spectra import psd_difference_db
 
 P = dl.default_parameters()
 ACC = SIGNAL_NAMES.index("rod_acceleration")
-
-
-def _log_psd_error_db(a, b, fs=2000.0, f_max=500.0):
-    f, pa = welch_psd(a, fs)
-    _, pb = welch_psd(b, fs)
-    keep = f <= f_max
-    return np.max(np.abs(10 * np.log10(pa[keep] / pb[keep])))
 
 
 def test_default_settings_within_0p05_db_of_a_tight_reference():
     drive = dl.RandomDrive(duration=3.0, seed=2)
     default = dl.simulate(P, drive)
     tight = dl.simulate(P, drive, substeps=32, newton_tol=1e-9)
-    err = _log_psd_error_db(default["rod_acceleration"], tight["rod_acceleration"])
+    err = psd_difference_db(default["rod_acceleration"], tight["rod_acceleration"])
     assert err < 0.05
     assert err > 0.0  # the two really are different integrations
 
@@ -32,7 +25,7 @@ def test_two_stage_method_within_0p05_db_and_bad_method_refused():
     drive = dl.RandomDrive(duration=3.0, seed=2)
     fast = dl.simulate(P, drive, method="sdirk2")
     tight = dl.simulate(P, drive, substeps=32, newton_tol=1e-9)
-    assert _log_psd_error_db(fast["rod_acceleration"], tight["rod_acceleration"]) < 0.05
+    assert psd_difference_db(fast["rod_acceleration"], tight["rod_acceleration"]) < 0.05
     with pytest.raises(dl.InputError, match="sdirk3"):
         dl.simulate(P, drive, method="rk4")
 
@@ -84,3 +77,22 @@ def test_interpreted_model_matches_the_compiled_one():
     compiled = rhs_function(m, dl.RandomDrive(duration=1.0, seed=3).samples(2000.0, 0.1))(0.3, y)
     assert np.allclose(interpreted, compiled, rtol=1e-9, atol=1e-12 * np.abs(compiled).max())
     assert np.abs(compiled[1]) > 1.0  # a real acceleration, not a rest state
+
+
+def test_solver_error_flags_strongly_aerated_oil_and_falls_with_substeps():
+    """Outside the benchmarked regime (ζ = 1e-3, 1.2 bar charge, 8 mm drive) 5 substeps are not enough."""
+    p = dl.replace(P, {"damper.fluid.gas_oil_mass_ratio": 1e-3, "damper.geometry.gas_pressure": 1.2e5})
+    drive = dl.RandomDrive(duration=2.0, rms=8e-3, seed=7)
+    coarse = dl.solver_error(p, drive, dl.simulate(p, drive, settle_time=0.2), refine=4)
+    fine = dl.solver_error(p, drive, dl.simulate(p, drive, settle_time=0.2, substeps=10), refine=4)
+    assert coarse["reference_substeps"] == 20 and fine["reference_substeps"] == 40
+    assert coarse["rod_acceleration_psd_error_dB"] > 0.05
+    assert fine["rod_acceleration_psd_error_dB"] < 0.5 * coarse["rod_acceleration_psd_error_dB"]
+
+
+@pytest.mark.parametrize("kwargs,match", [({"substeps": 0}, "substeps"), ({"substeps": 2.5}, "substeps"),
+                                          ({"newton_tol": -1.0}, "newton_tol"),
+                                          ({"newton_tol": float("nan")}, "newton_tol")])
+def test_bad_solver_settings_are_rejected(kwargs, match):
+    with pytest.raises(dl.InputError, match=match):
+        dl.simulate(P, dl.RandomDrive(duration=0.1, seed=0), **kwargs)

@@ -13,11 +13,11 @@ from .errors import DamperlabError, InputError, ParameterError, SimulationError
 from .parameters import (Parameters, default_parameters, derive, flatten, load_parameters, parameter_hash,
                          replace, save_parameters, to_toml)
 from .result import SimulationResult
-from .simulation import simulate
+from .simulation import simulate, solver_error
 from .calibration import calibrate
 from .synthesize import synthesize, write_measurement
 
 __all__ = ["DamperlabError", "InputError", "ParameterError", "Parameters", "RandomDrive", "ReplayDrive",
            "SimulationError", "SimulationResult", "SineDrive", "default_parameters", "derive", "flatten",
-           "load_parameters", "parameter_hash", "replace", "save_parameters", "simulate", "to_toml", "calibrate",
+           "load_parameters", "parameter_hash", "replace", "save_parameters", "simulate", "solver_error", "to_toml", "calibrate",
            "synthesize", "write_measurement"]

@@ -9,7 +9,7 @@ from importlib.metadata import PackageNotFoundError, version
 import numpy as np
 
 from .drives import Drive, RandomDrive
-from .errors import SimulationError
+from .errors import InputError, SimulationError
 from .model import N_STATES, SIGNAL_NAMES, SIGNALS, compile_parameters, equilibrium_state
 from .parameters import Parameters, default_parameters, parameter_hash
 from .result import SimulationResult
@@ -66,6 +66,10 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
     """
     params = parameters if parameters is not None else default_parameters()
     drive = drive if drive is not None else RandomDrive.from_test(params.test)
+    if not (isinstance(substeps, (int, np.integer)) and substeps >= 1):
+        raise InputError(f"simulate: substeps must be a whole number >= 1, got {substeps!r}")
+    if not (np.isfinite(newton_tol) and newton_tol > 0):
+        raise InputError(f"simulate: newton_tol must be a positive number, got {newton_tol!r}")
     rate = float(output_rate or params.test.output_rate)
     settle = float(params.test.settle_time if settle_time is None else settle_time)
     start = _time.perf_counter()
@@ -112,3 +116,32 @@ def drive_settings(drive: Drive) -> dict:
             value = getattr(drive, key)
             settings[key] = list(value) if isinstance(value, tuple) else value
     return settings
+
+
+def solver_error(parameters: Parameters, drive: Drive, result: SimulationResult, *, refine: int = 4,
+                 f_max: float = 500.0) -> dict:
+    """Estimate the solver error of ``result`` against a finer run of the same test.
+
+    The reference takes ``refine`` times the substeps, a Newton tolerance 1000 times tighter
+    and the L-stable method; the error is the largest rod-acceleration log-PSD difference
+    over the Welch bins up to ``f_max`` [Hz] (:func:`damperlab.spectra.psd_difference_db`),
+    the measure of ``benchmarks/simulate.py``. Use it where the default settings are not
+    measured: strongly aerated oil, cavitation, stiff valves.
+
+    Returns
+    -------
+    dict
+        ``rod_acceleration_psd_error_dB``, ``f_max_Hz``, and the reference's ``substeps``,
+        ``newton_tol`` and run time [s].
+    """
+    from .spectra import psd_difference_db
+
+    attrs = result.attrs
+    reference = simulate(parameters, drive, output_rate=result.sample_rate, settle_time=attrs["settle_time"],
+                         substeps=int(attrs["substeps"]) * int(refine), newton_tol=attrs["newton_tol"] * 1e-3,
+                         method=DEFAULT_METHOD)
+    return {"rod_acceleration_psd_error_dB": psd_difference_db(result["rod_acceleration"],
+                                                               reference["rod_acceleration"],
+                                                               result.sample_rate, f_max),
+            "f_max_Hz": f_max, "reference_substeps": reference.attrs["substeps"],
+            "reference_newton_tol": reference.attrs["newton_tol"], "reference_run_time_s": reference.attrs["run_time"]}

@@ -55,6 +55,21 @@ def welch_psd(x, fs=2000.0, *, nperseg=512, window="hamming", overlap=0.5, detre
                         detrend=detrend, scaling=scaling)
 
 
+def psd_difference_db(a, b, fs=2000.0, f_max=500.0):
+    """Largest |10·log10(PSD_a/PSD_b)| [dB] over the Welch bins up to ``f_max`` [Hz].
+
+    The measure of :mod:`benchmarks/simulate.py` and :func:`damperlab.solver_error`: two
+    signals of equal length and rate ``fs`` [Hz], the paper's Welch preset.
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.shape != b.shape:
+        raise InputError(f"psd_difference_db: signals of different shapes {a.shape} and {b.shape}")
+    f, pa = welch_psd(a, fs)
+    _, pb = welch_psd(b, fs)
+    keep = f <= f_max
+    return float(np.max(np.abs(10.0 * np.log10(pa[keep] / pb[keep]))))
+
+
 def transfer_function_h1(x, y, fs, *, nperseg=512, window="hamming", overlap=0.5, detrend="constant"):
     """H1 estimate of the frequency response from ``x`` (drive) to ``y`` (response), with coherence.
 

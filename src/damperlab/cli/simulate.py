@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from ..drives import RandomDrive, SineDrive
-from ..simulation import simulate
+from ..errors import InputError
+from ..simulation import simulate, solver_error
+from ..solver import DEFAULT_METHOD, METHODS
 from ._common import add_parameter_options, output_dir, parameters_from_args, progress_bar, write_json
 
 
@@ -17,6 +20,13 @@ def register(sub) -> None:
     parser.add_argument("--amplitude", type=float, default=0.01, help="sine amplitude [m] (default 0.01)")
     parser.add_argument("--frequency", type=float, default=1.0, help="sine frequency [Hz] (default 1)")
     parser.add_argument("--cycles", type=int, default=3, help="sine cycles (default 3)")
+    parser.add_argument("--method", choices=sorted(METHODS), default=DEFAULT_METHOD,
+                        help=f"implicit integrator (default {DEFAULT_METHOD}, L-stable)")
+    parser.add_argument("--substeps", type=int, default=5, help="solver steps per output sample (default 5)")
+    parser.add_argument("--newton-tol", type=float, default=1e-4,
+                        help="Newton tolerance in units of each state's scale (default 1e-4)")
+    parser.add_argument("--check-accuracy", action="store_true",
+                        help="also run 4x the substeps and report the rod-acceleration PSD error (in summary.json)")
     parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
     parser.set_defaults(func=run)
 
@@ -28,17 +38,24 @@ def drive_from_args(args, params):
     return RandomDrive.from_test(params.test)
 
 
-def run_simulation(params, drive, out: Path, *, quiet: bool = False) -> dict:
-    """Simulate and write result.nc, summary.json, psd.png and time.png into ``out``."""
+def run_simulation(params, drive, out: Path, *, quiet: bool = False, solver: dict | None = None,
+                   check_accuracy: bool = False) -> dict:
+    """Simulate and write result.nc, summary.json, psd.png and time.png into ``out``.
+
+    ``solver`` holds keyword arguments of :func:`damperlab.simulate` (method, substeps,
+    newton_tol); ``check_accuracy`` adds :func:`damperlab.solver_error` to the summary.
+    """
     from ..plotting.simulation import plot_psd, plot_time_window
 
     update, close = progress_bar("simulate") if not quiet else (None, lambda: None)
     try:
-        result = simulate(params, drive, progress=update)
+        result = simulate(params, drive, progress=update, **(solver or {}))
     finally:
         close()
     result.save(out / "result.nc")
     summary = result.summary()
+    if check_accuracy:
+        summary["solver_error"] = solver_error(params, drive, result)
     write_json(out / "summary.json", summary)
     plot_psd(result, out / "psd.png")
     plot_time_window(result, out / "time.png")
@@ -49,7 +66,18 @@ def run(args) -> int:
     params = parameters_from_args(args)
     out = output_dir(args.out)
     drive = drive_from_args(args, params)
-    summary = run_simulation(params, drive, out)["summary"]
+    if args.substeps < 1 or not args.newton_tol > 0:
+        raise InputError(f"--substeps {args.substeps} / --newton-tol {args.newton_tol}: need substeps >= 1 "
+                         "and a positive tolerance")
+    solver = {"method": args.method, "substeps": args.substeps, "newton_tol": args.newton_tol}
+    summary = run_simulation(params, drive, out, solver=solver, check_accuracy=args.check_accuracy)["summary"]
     print(f"rod acceleration rms {summary['rod_acceleration_rms_m_s2']:.3g} m/s^2, peak force "
           f"{summary['peak_force_N']:.4g} N, run time {summary['run_time_s']:.2f} s -> {out}")
+    if args.check_accuracy:
+        err = summary["solver_error"]
+        print(f"solver error: rod-acceleration PSD within {err['rod_acceleration_psd_error_dB']:.4f} dB of a run with "
+              f"{err['reference_substeps']} substeps (0-{err['f_max_Hz']:g} Hz)")
+        if err["rod_acceleration_psd_error_dB"] > 0.05:
+            print(f"warning: above 0.05 dB; raise --substeps (now {args.substeps}) for this parameter set",
+                  file=sys.stderr)
     return 0

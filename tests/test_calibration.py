@@ -18,6 +18,7 @@ from damperlab.cli import calibrate as calibrate_cli
 from damperlab.cli import synthesize as synthesize_cli
 from damperlab.errors import InputError
 from damperlab.measurement import read_measurement
+from damperlab.spectra import white_noise_psd
 from damperlab.synthesize import synthesize, write_measurement
 
 C_TM, ZETA, LEAK = "damper.topmount.damping", "rig.servo_valve.damping_ratio", "rig.actuator.leakage_area"
@@ -235,12 +236,13 @@ def test_cli_synthesize_then_calibrate(tmp_path, capsys):
                                     "--truth", f"{C_TM}=20", "--noise", "0.01", "--no-progress"]) == 0
     out = tmp_path / "fit"
     assert run_cli(calibrate_cli, ["calibrate", "--measurement", str(data), "--free", f"{C_TM}:0.5:50",
-                                   "--out", str(out), "--no-progress", "--no-figures"]) == 0
+                                   "--noise-rms", "0.01", "--out", str(out), "--no-progress", "--no-figures"]) == 0
     printed = capsys.readouterr().out
     assert "synthetic" in printed and "truth 20" in printed
     calibrated = dl.load_parameters(out / "calibrated.toml")
     assert calibrated.damper.topmount.damping == pytest.approx(20.0, rel=0.1)
-    assert json.loads((out / "calibration.json").read_text())["truth"][C_TM] == 20.0
+    saved = json.loads((out / "calibration.json").read_text())
+    assert saved["truth"][C_TM] == 20.0 and saved["problem"]["noise_floor"] == pytest.approx(2 * 0.01 ** 2 / 2000)
 
 
 def test_cli_bad_input_is_input_error(tmp_path):
@@ -253,3 +255,20 @@ def test_cli_bad_input_is_input_error(tmp_path):
                                     "--out", str(tmp_path / "o"), "--no-progress"])
     with pytest.raises(InputError):
         run_cli(synthesize_cli, ["synthesize", "--out", str(tmp_path / "x.csv"), "--truth", "damping"])
+
+
+def test_noise_floor_removes_the_bias_of_a_noisy_accelerometer(prior):
+    """Noise of 1.4 % of the acceleration rms fills the weak high-frequency bins: ignored, Cd is ~5 % off."""
+    cd = "rig.servo_valve.discharge_coefficient"
+    truth = dl.replace(prior, {ZETA: 1.2, cd: 0.45})
+    measurement = synthesize(truth, dl.RandomDrive(duration=3.0, seed=1), noise=0.2, seed=0)
+    plain = calibrate(measurement, prior, free=[ZETA, cd])
+    floored = calibrate(measurement, prior, free=[ZETA, cd], noise_floor=white_noise_psd(0.2, 2000.0))
+    i = plain.paths.index(cd)
+    assert not plain.uncertainty.lower[i] <= 0.45 <= plain.uncertainty.upper[i]  # the bias this test is about
+    for j, path in enumerate(floored.paths):
+        assert floored.uncertainty.lower[j] <= {ZETA: 1.2, cd: 0.45}[path] <= floored.uncertainty.upper[j]
+    assert abs(floored.values[cd] - 0.45) < 0.3 * abs(plain.values[cd] - 0.45)
+    assert floored.to_dict()["problem"]["noise_floor"] == pytest.approx(4e-5)
+    with pytest.raises(InputError, match="noise_floor"):
+        calibrate(measurement, prior, free=[ZETA], noise_floor=-1.0)

@@ -19,5 +19,5 @@ from .synthesize import synthesize, write_measurement
 
 __all__ = ["DamperlabError", "InputError", "ParameterError", "Parameters", "RandomDrive", "ReplayDrive",
            "SimulationError", "SimulationResult", "SineDrive", "default_parameters", "derive", "flatten",
-           "load_parameters", "parameter_hash", "replace", "save_parameters", "simulate", "solver_error", "to_toml", "calibrate",
-           "synthesize", "write_measurement"]
+           "load_parameters", "parameter_hash", "replace", "save_parameters", "simulate", "solver_error",
+           "to_toml", "calibrate", "synthesize", "write_measurement"]

@@ -55,6 +55,13 @@ def welch_psd(x, fs=2000.0, *, nperseg=512, window="hamming", overlap=0.5, detre
                         detrend=detrend, scaling=scaling)
 
 
+def white_noise_psd(rms, fs=2000.0):
+    """One-sided PSD [(unit)^2/Hz] of white noise of standard deviation ``rms`` sampled at ``fs`` [Hz]: 2·rms²/fs."""
+    if not (np.isfinite(rms) and rms >= 0 and fs > 0):
+        raise InputError(f"white_noise_psd: need rms >= 0 and fs > 0, got rms={rms!r}, fs={fs!r}")
+    return 2.0 * float(rms) ** 2 / float(fs)
+
+
 def psd_difference_db(a, b, fs=2000.0, f_max=500.0):
     """Largest |10·log10(PSD_a/PSD_b)| [dB] over the Welch bins up to ``f_max`` [Hz].
 

@@ -25,7 +25,7 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
               workers: int | None = None, max_iterations: int | None = None, xtol: float = 1e-4,
               ftol: float = 1e-3, gtol: float = 1e-8, fd_step: float = 1e-4, substeps: int | None = None,
               newton_tol: float = 1e-7, level: float = 0.95, covariance: str = "robust",
-              min_effect: float = MIN_EFFECT, progress=None) -> CalibrationResult:
+              min_effect: float = MIN_EFFECT, noise_floor: float = 0.0, progress=None) -> CalibrationResult:
     """Adjust free parameters so that the model's rod-acceleration PSD matches the measured one.
 
     The measured displacement is replayed through the model; the residual is eq. 19, log10 of
@@ -78,6 +78,9 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
         are too narrow).
     min_effect : float
         Whole-range effect on the log10 PSD [rms] below which a parameter is flagged.
+    noise_floor : float
+        White PSD of the accelerometer noise [(m/s^2)^2/Hz] added to the model's PSD (see
+        :class:`~damperlab.calibration.problem.CalibrationProblem`); 0: none.
     progress : callable, optional
         ``progress(method, evaluations, best_cost)`` after each model run or batch.
 
@@ -108,7 +111,8 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
     if not isinstance(measurement, Measurement):
         measurement = read_measurement(measurement)
     problem = CalibrationProblem(measurement, parameters, free, band=band, discard=discard, fade_in=fade_in,
-                                 welch=welch, drive_channel=drive_channel, substeps=substeps, newton_tol=newton_tol)
+                                 welch=welch, drive_channel=drive_channel, substeps=substeps, newton_tol=newton_tol,
+                                 noise_floor=noise_floor)
     start_values = problem.start_values(start)
     starts = start_points(problem, start_values, multistart, seed)
     options = dict(max_iterations=max_iterations, xtol=xtol, ftol=ftol, gtol=gtol, fd_step=fd_step,

@@ -10,7 +10,9 @@ Residual (Czop & Wszołek eq. 19), one entry per frequency bin of the band:
     ε(f_k; θ) = log10 y(f_k) − log10 g(f_k; θ),
 
 y the Welch PSD of the measured rod acceleration, g that of the model driven by the measured
-displacement (replayed by :class:`damperlab.ReplayDrive`). The cost is Σ_k ε² [-].
+displacement (replayed by :class:`damperlab.ReplayDrive`), plus the sensor's noise floor n
+when it is given (g + n is what an ideal measurement of the model would show: noise is
+additive and independent of the motion). The cost is Σ_k ε² [-].
 """
 
 from __future__ import annotations
@@ -60,6 +62,8 @@ class ModelSpectrum:
         Solver steps per output sample.
     newton_tol : float
         Newton tolerance of the implicit stages.
+    noise_floor : float
+        Sensor noise PSD added to the model's [(m/s^2)^2/Hz] (0: none).
     """
 
     parameters: Parameters
@@ -70,6 +74,7 @@ class ModelSpectrum:
     welch: dict
     substeps: int
     newton_tol: float
+    noise_floor: float = 0.0
 
     def simulate(self, updates: Mapping[str, float]):
         """The SimulationResult of the replayed drive with ``updates`` ({path: value})."""
@@ -80,7 +85,7 @@ class ModelSpectrum:
     def log_psd_of(self, acceleration: np.ndarray) -> np.ndarray:
         """log10 PSD [log10((m/s^2)^2/Hz)] of an acceleration [m/s^2] over the band bins."""
         _, psd = welch_psd(acceleration[self.first_sample:], self.rate, **self.welch)
-        return log_psd(psd[self.bins])
+        return log_psd(psd[self.bins] + self.noise_floor)
 
     def __call__(self, updates: Mapping[str, float], full: bool = False):
         """log10 PSD over the band (and, with ``full``, the rod acceleration [m/s^2])."""
@@ -124,11 +129,17 @@ class CalibrationProblem:
     newton_tol : float
         Newton tolerance of each model run; tight (1e-7) so that finite differences of the
         residual are smooth (docs/model.md, "Solver").
+    noise_floor : float
+        One-sided PSD of the accelerometer's noise [(m/s^2)^2/Hz], white, added to the
+        model's PSD (e.g. from the sensor's datasheet, or
+        :func:`damperlab.spectra.white_noise_psd` of its rms); without it the bins where the
+        response nears the noise floor bias the fit.
     """
 
     def __init__(self, measurement: Measurement, parameters: Parameters | None = None, free=None, *,
                  band=(0.0, 500.0), discard: float = 0.5, fade_in: float = 0.1, welch: Mapping[str, Any] | None = None,
-                 drive_channel: str | None = None, substeps: int | None = None, newton_tol: float = 1e-7):
+                 drive_channel: str | None = None, substeps: int | None = None, newton_tol: float = 1e-7,
+                 noise_floor: float = 0.0):
         self.parameters = parameters if parameters is not None else default_parameters()
         self.free = free_parameters(free)
         self.rate = float(self.parameters.test.output_rate)
@@ -153,6 +164,8 @@ class CalibrationProblem:
         self.fade_in = float(fade_in)
         if not 0 <= self.fade_in <= self.discard:
             raise InputError(f"fade_in = {fade_in!r} s must lie between 0 and discard = {discard!r} s")
+        if not (np.isfinite(noise_floor) and noise_floor >= 0):
+            raise InputError(f"noise_floor must be a non-negative PSD [(m/s^2)^2/Hz], got {noise_floor!r}")
         self._check_free_values()
         time = measurement.time
         s = np.clip(time / self.fade_in, 0.0, 1.0) if self.fade_in > 0 else np.ones_like(time)
@@ -175,7 +188,7 @@ class CalibrationProblem:
         self.n_samples = n_model
         substeps = DEFAULT_SUBSTEPS if substeps is None else int(substeps)
         self.model = ModelSpectrum(self.parameters, drive, self.rate, bins, first, self.welch, substeps,
-                                   float(newton_tol))
+                                   float(newton_tol), float(noise_floor))
 
     def _check_free_values(self):
         flat = flatten(self.parameters)
@@ -239,7 +252,8 @@ class CalibrationProblem:
                 "duration": self.n_samples / self.rate, "discard": self.discard, "fade_in": self.fade_in,
                 "band": list(self.band),
                 "bins": int(len(self.frequencies)), "welch": dict(self.welch), "substeps": self.model.substeps,
-                "newton_tol": self.model.newton_tol, "parameter_set": self.parameters.name,
+                "newton_tol": self.model.newton_tol, "noise_floor": self.model.noise_floor,
+                "parameter_set": self.parameters.name,
                 "free": [free.describe() for free in self.free]}
 
 

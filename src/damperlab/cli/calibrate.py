@@ -13,6 +13,9 @@ import sys
 from ..calibration import METHODS, calibrate
 from ..calibration.free import FreeParameter
 from ..calibration.uncertainty import COVARIANCES
+from ..errors import InputError
+from ..measurement import read_measurement
+from ..spectra import white_noise_psd
 from ._common import add_parameter_options, output_dir, parameters_from_args
 from .synthesize import parse_assignments
 
@@ -39,6 +42,10 @@ def register(subparsers) -> None:
                         help="frequency band of the residual [Hz]")
     parser.add_argument("--discard", type=float, default=0.5, metavar="S",
                         help="initial time left out of the spectra [s]")
+    parser.add_argument("--noise-floor", type=float, default=0.0, metavar="PSD",
+                        help="white accelerometer noise PSD added to the model's [(m/s^2)^2/Hz]")
+    parser.add_argument("--noise-rms", type=float, metavar="RMS",
+                        help="the same given as the noise rms [m/s^2] at the measurement's rate (2 rms^2/fs)")
     parser.add_argument("--max-iterations", type=int, metavar="N", help="iteration limit of each method")
     parser.add_argument("--covariance", choices=COVARIANCES, default="robust",
                         help="covariance of the estimate: HC3 sandwich (robust) or sigma^2 (J'J)^-1 (classical)")
@@ -72,11 +79,17 @@ def run(args: argparse.Namespace) -> int:
         bar.set_postfix_str(f"best cost {best_cost:.4g}", refresh=False)
         bar.update(evaluations - bar.n)
 
+    measurement = read_measurement(args.measurement)
+    noise_floor = args.noise_floor
+    if args.noise_rms is not None:
+        if args.noise_floor:
+            raise InputError("give --noise-floor or --noise-rms, not both")
+        noise_floor = white_noise_psd(args.noise_rms, measurement.sample_rate)
     try:
-        result = calibrate(args.measurement, params, free, args.method, tuple(args.band), start=start,
+        result = calibrate(measurement, params, free, args.method, tuple(args.band), start=start,
                            multistart=args.multistart, seed=args.seed, discard=args.discard,
                            max_iterations=args.max_iterations, covariance=args.covariance, workers=args.workers,
-                           progress=progress if bar is not None else None)
+                           noise_floor=noise_floor, progress=progress if bar is not None else None)
     finally:
         if bar is not None:
             bar.close()

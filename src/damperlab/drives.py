@@ -130,6 +130,13 @@ class RandomDrive(Drive):
         object.__setattr__(self, "_coef", coef * self.rms / math.sqrt(power))
         object.__setattr__(self, "_periods", {})
 
+    def __getstate__(self):  # the cached periods are not sent along (dask tasks, worker processes)
+        return {k: v for k, v in self.__dict__.items() if k != "_periods"}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        object.__setattr__(self, "_periods", {})
+
     @classmethod
     def from_test(cls, test) -> "RandomDrive":
         """The random drive of a :class:`damperlab.parameters.Test` section."""
@@ -159,6 +166,8 @@ class RandomDrive(Drive):
         if bins.max() >= n // 2:
             raise InputError(f"RandomDrive: band edge {self.band[1]!r} Hz is not below the grid's Nyquist frequency")
         if n not in self._periods:  # one period per grid, kept: simulations of one drive reuse it
+            if len(self._periods) >= 4:
+                self._periods.clear()
             spectrum = np.zeros(n // 2 + 1, dtype=complex)
             spectrum[bins] = self._coef * (n / 2)
             self._periods[n] = (np.fft.irfft(spectrum, n),

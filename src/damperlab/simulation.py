@@ -105,7 +105,7 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
              "solver": f"{method} fixed step (numba)", "run_time": elapsed,
              "parameter_hash": parameter_hash(params), "damperlab_version": package_version(),
              "n_states": N_STATES}
-    return SimulationResult(np.arange(n_window) / rate, {name: signals[i] for i, name in
+    return SimulationResult(np.arange(n_window) / rate, {name: signals[i].copy() for i, name in
                                                           enumerate(SIGNAL_NAMES)}, dict(SIGNALS), params, attrs)
 
 

@@ -405,7 +405,7 @@ def integrate(model: CompiledModel, y0: np.ndarray, drive_grid: tuple, t_start: 
         A transposed view: each signal is contiguous in memory.
     """
     t0, dt, xs, vs = drive_grid
-    signals = np.empty((N_SIGNALS, n_out))  # written one sample (column) at a time
+    signals = np.full((N_SIGNALS, n_out), np.nan)  # written one sample (column) at a time; NaN after a failure
     stats = np.zeros(3, dtype=np.int64) if stats is None else stats
     if method not in METHODS:
         raise InputError(f"unknown solver method {method!r}; choose one of {sorted(METHODS)}")

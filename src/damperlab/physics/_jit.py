@@ -9,29 +9,56 @@ one machine.
 
 numba's cache checks only the source file of the function it caches, while the solver's
 cached code contains the model from other files (a documented numba limitation). So the
-caches in the package are dropped whenever any source with compiled code changes.
+package's caches are dropped whenever any source with compiled code changes, in whichever
+folder numba keeps them (``NUMBA_CACHE_DIR``, the package's ``__pycache__``, or numba's
+user-wide cache). A process that was already running when the sources changed (a notebook
+kernel, a Dask worker) still holds the old code and must be restarted.
 """
 
 import hashlib
+import os
 from pathlib import Path
 
 from numba import config, njit
 
 OPTIONS = dict(fastmath={"arcp", "contract"}, error_model="numpy", _nrt=False)
+STAMP = "damperlab-sources.sha256"
+
+
+def _cache_dirs(sources: list[Path]) -> dict[Path, bool]:
+    """The folders numba may cache the functions of ``sources`` in → whether it writes there."""
+    from numba.core.caching import _CacheLocator
+    from numba.misc.appdirs import AppDirs
+
+    dirs = {}
+    for source in sources:
+        sub = _CacheLocator.get_suitable_cache_subpath(str(source))
+        if config.CACHE_DIR:
+            dirs[Path(config.CACHE_DIR) / sub] = True
+            continue
+        in_tree = source.parent / "__pycache__"
+        writable = os.access(in_tree if in_tree.is_dir() else source.parent, os.W_OK)
+        dirs[in_tree] = writable
+        dirs[Path(AppDirs(appname="numba", appauthor=False).user_cache_dir) / sub] = not writable
+    return dirs
 
 
 def _drop_stale_caches(package: Path) -> None:
-    sources = [p for p in sorted(package.rglob("*.py")) if "@jit" in p.read_text(encoding="utf-8")]
-    digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
-    stamp = package / "__pycache__" / "numba-sources.sha256"
+    """Drop numba's caches of this package unless they were written from the present sources."""
     try:
-        if stamp.is_file() and stamp.read_text() == digest:
-            return
-        for cached in package.rglob("*.nb[ic]"):
-            cached.unlink(missing_ok=True)
-        stamp.parent.mkdir(exist_ok=True)
-        stamp.write_text(digest)
-    except OSError:  # a read-only installation: its sources do not change
+        texts = {p: p.read_bytes() for p in sorted(package.rglob("*.py"))}
+        sources = [p for p, text in texts.items() if b"@jit" in text]
+        digest = hashlib.sha256(b"".join(texts[p] for p in sources)).hexdigest()
+        for folder, used in _cache_dirs(sources).items():
+            stamp = folder / STAMP
+            if stamp.is_file() and stamp.read_text() == digest:
+                continue
+            for cached in folder.glob("*.nb[ic]"):
+                cached.unlink(missing_ok=True)
+            if used:  # numba writes its next caches here: mark them as of these sources
+                folder.mkdir(parents=True, exist_ok=True)
+                stamp.write_text(digest)
+    except OSError:  # unreadable or read-only: an installation, whose sources do not change
         pass
 
 

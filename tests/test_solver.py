@@ -96,3 +96,15 @@ def test_solver_error_flags_strongly_aerated_oil_and_falls_with_substeps():
 def test_bad_solver_settings_are_rejected(kwargs, match):
     with pytest.raises(dl.InputError, match=match):
         dl.simulate(P, dl.RandomDrive(duration=0.1, seed=0), **kwargs)
+
+
+def test_failed_integration_leaves_nan_after_the_failure():
+    """integrate() returns the samples before the failure and NaN after, never stale memory."""
+    from damperlab.solver import STROKE_LIMIT
+
+    m = compile_parameters(P)
+    grid = dl.SineDrive(amplitude=0.2, frequency=1.0, cycles=1).samples(2000.0, 0.0)
+    status, t_fail, sig = integrate(m, equilibrium_state(P, m), grid, 0.0, 2000, 2000.0)
+    assert status == STROKE_LIMIT and 0.0 < t_fail < 1.0
+    k = int(t_fail * 2000.0)
+    assert np.isfinite(sig[:k]).all() and np.isnan(sig[k + 1:]).all()

@@ -5,9 +5,10 @@ Cd_sv = 0.45, zeta_v = 1.2, A_L = 1e-11 m^2) with 0.01 m/s^2 rms accelerometer n
 calibration starts from the paper's Table 3 estimates (the default parameter set) and uses the
 default settings: bounded trust-region Levenberg-Marquardt (scipy "trf"), forward-difference
 Jacobian with the columns run on 2 worker processes. Prints wall time, iterations, model runs,
-the time of one model run and of one Jacobian, and the estimate.
+the time of one model run and of one Jacobian, and the estimate; with ``--noise-floor`` the
+calibration is told the sensor's noise floor (2·rms²/fs, as from a datasheet) as well.
 
-Run: ``.venv/bin/python benchmarks/calibrate.py`` (a script, not a test).
+Run: ``.venv/bin/python benchmarks/calibrate.py [--noise-floor]`` (a script, not a test).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import numpy as np
 
 import damperlab as dl
 from damperlab.calibration import calibrate
+from damperlab.spectra import white_noise_psd
 from damperlab.synthesize import synthesize
 
 TRUTH = {"damper.topmount.damping": 20.0, "rig.servo_valve.discharge_coefficient": 0.45,
@@ -44,6 +46,7 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=10.0, help="test length [s]")
     parser.add_argument("--noise", type=float, default=0.01, help="accelerometer noise rms [m/s^2]")
     parser.add_argument("--workers", type=int, default=None, help="Jacobian processes (default min(2, cores))")
+    parser.add_argument("--noise-floor", action="store_true", help="give the calibration the sensor's noise floor")
     args = parser.parse_args()
 
     params = dl.default_parameters()
@@ -55,7 +58,9 @@ def main() -> None:
     print(f"synthesized a {args.duration:g} s test in {synth_time:.1f} s (includes loading the compiled model)")
 
     t0 = time.perf_counter()
-    result = calibrate(measurement, params, method="lm", workers=args.workers)
+    floor = white_noise_psd(args.noise, params.test.output_rate) if args.noise_floor else 0.0
+    print(f"noise floor given to the calibration: {floor:.3g} (m/s^2)^2/Hz")
+    result = calibrate(measurement, params, method="lm", workers=args.workers, noise_floor=floor)
     wall = time.perf_counter() - t0
     run = result.runs[0]
     single, batches = run_times(result.evaluations["lm"])

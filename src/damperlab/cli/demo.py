@@ -63,15 +63,16 @@ def run(args) -> int:
 
     start = _announce("simulation of the paper's 0-30 Hz random test (10 s at 2 kHz)")
     sim_dir = output_dir(out / "simulate")
-    sim = run_simulation(params, RandomDrive.from_test(params.test), sim_dir)
+    sim = run_simulation(params, RandomDrive.from_test(params.test), sim_dir, check_accuracy=True)
     response = tracking_response(sim["result"])
     plot_tracking(response, sim_dir / "tracking.png")
     write_json(sim_dir / "tracking.json", {k: v.tolist() for k, v in response.items()})
     s = sim["summary"]
-    commands.append(f"damperlab simulate --out {sim_dir}")
+    commands.append(f"damperlab simulate --check-accuracy --out {sim_dir}")
     print(f"   rod acceleration rms {s['rod_acceleration_rms_m_s2']:.3g} m/s^2, peak damper force "
-          f"{s['peak_force_N']:.4g} N, solver {s['run_time_s']:.2f} s ({time.perf_counter() - start:.1f} s with "
-          f"figures) -> {sim_dir}")
+          f"{s['peak_force_N']:.4g} N, solver {s['run_time_s']:.2f} s, PSD within "
+          f"{s['solver_error']['rod_acceleration_psd_error_dB']:.4f} dB of 4x the steps "
+          f"({time.perf_counter() - start:.1f} s with the check and figures) -> {sim_dir}")
 
     for title, argv in _steps(out):
         start = _announce(title)

@@ -6,9 +6,12 @@ to the output grid (``substeps`` per output sample), so it never steps across a 
 the sampled drive, and a parameter perturbation does not change the step sequence — what
 finite-difference Jacobians in calibration need. Each stage is solved by a simplified
 Newton iteration with one inverse of I − hγJ (in scaled states) reused across stages and
-steps; each stage starts from the previous step's stage derivatives extrapolated to its
-time, and the Jacobian J (finite differences) is refreshed when Newton converges slowly. A step whose
-Newton iteration fails with a fresh Jacobian is retried as two half steps (recursively).
+steps; each stage starts from the latest derivative of every stage index (this step's
+earlier stages, the previous step's later ones) extrapolated to its time, and the Jacobian
+J (finite differences) is refreshed when Newton converges slowly. A step whose Newton
+iteration fails with a fresh Jacobian is retried as two half steps (recursively). Why the
+compiled code is shaped as it is (no allocation, inlined stage and model, compile-time loop
+lengths): docs/model.md, "Solver".
 
 :func:`integrate_reference` solves the same right-hand side with SciPy's adaptive Radau at
 tight tolerance, as the yardstick of the accuracy tests and the benchmark.

@@ -56,7 +56,8 @@ def test_simulate_solver_options_and_accuracy_check(tmp_path, capsys):
     back = dl.SimulationResult.load(out / "result.nc")
     assert back.attrs["substeps"] == 4 and back.attrs["solver"].startswith("sdirk2")
     r = run_cli("simulate", "--substeps", "0", "--out", str(tmp_path / "bad"))
-    assert r.returncode == 2 and "--substeps 0" in r.stderr and "Traceback" not in r.stderr
+    assert r.returncode == 2 and "substeps must be a whole number >= 1, got 0" in r.stderr
+    assert "Traceback" not in r.stderr
 
 
 def test_sine_drive_option(tmp_path):

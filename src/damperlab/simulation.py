@@ -126,7 +126,7 @@ def solver_error(parameters: Parameters, drive: Drive, result: SimulationResult,
     and the L-stable method; the error is the largest rod-acceleration log-PSD difference
     over the Welch bins up to ``f_max`` [Hz] (:func:`damperlab.spectra.psd_difference_db`),
     the measure of ``benchmarks/simulate.py``. Use it where the default settings are not
-    measured: strongly aerated oil, cavitation, stiff valves.
+    measured (the benchmark covers the paper's test), e.g. strongly aerated oil.
 
     Returns
     -------

@@ -155,7 +155,7 @@ def _newton_matrix(jac, h, gamma, scale, inv, lu, piv, col):
 
 @jit
 def _matvec(inv, x, out):
-    """``out`` = Mx for ``inv`` = Mᵀ, four rows at a time in registers (the solver's hot spot)."""
+    """``out`` = Mx for ``inv`` = Mᵀ, four rows at a time accumulated in registers."""
     n = N_STATES
     i = 0
     while i + 4 <= n:
@@ -247,7 +247,7 @@ def _failure(status, y, c):
 
 def _workspace(n, ns, n_signals):
     """Work arrays of :func:`_integrate` (which, compiled without numba's runtime, cannot allocate)."""
-    return (np.empty((12, n)), np.empty((3, n, n)), np.empty((2, ns, n)), np.empty(n, dtype=np.int64),
+    return (np.empty((11, n)), np.empty((3, n, n)), np.empty((2, ns, n)), np.empty(n, dtype=np.int64),
             np.empty(n_signals), np.empty(0), np.empty(64))
 
 

@@ -6,7 +6,6 @@ import sys
 from pathlib import Path
 
 from ..drives import RandomDrive, SineDrive
-from ..errors import InputError
 from ..simulation import simulate, solver_error
 from ..solver import DEFAULT_METHOD, METHODS
 from ._common import add_parameter_options, output_dir, parameters_from_args, progress_bar, write_json
@@ -66,9 +65,6 @@ def run(args) -> int:
     params = parameters_from_args(args)
     out = output_dir(args.out)
     drive = drive_from_args(args, params)
-    if args.substeps < 1 or not args.newton_tol > 0:
-        raise InputError(f"--substeps {args.substeps} / --newton-tol {args.newton_tol}: need substeps >= 1 "
-                         "and a positive tolerance")
     solver = {"method": args.method, "substeps": args.substeps, "newton_tol": args.newton_tol}
     summary = run_simulation(params, drive, out, solver=solver, check_accuracy=args.check_accuracy)["summary"]
     print(f"rod acceleration rms {summary['rod_acceleration_rms_m_s2']:.3g} m/s^2, peak force "

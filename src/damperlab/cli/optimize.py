@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from .._files import save_figure
 from ..design import DEFAULT_FACTORS, make_problem, optimize_design
 from ..errors import InputError
 from ..executor import make_executor
@@ -78,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
     psd_before_after(simulate(params, problem.drive), simulate(best, problem.drive), problem.bands, out / "psd.png")
     pareto(summary, out / "pareto.png")
     convergence(summary, out / "convergence.png")
-    fv_curve(fv_from_model(best, problem.programme), problem.target).savefig(out / "fv_optimised.png", dpi=110)
+    save_figure(fv_curve(fv_from_model(best, problem.programme), problem.target), out / "fv_optimised.png", dpi=110)
     gain = ", ".join(f"{b[0]:.0f}-{b[1]:.0f} Hz {g:+.2f} dB" for b, g in zip(problem.bands, summary["improvement_dB"]))
     print(f"optimised design: {gain} (positive = less vibration); F-v margin {summary['fv_margin_optimised']:.2f} "
           f"({'inside' if summary['inside_band'] else 'OUTSIDE'} the band); {summary['evaluations']} designs "

@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
+from .._files import save_figure as save_figure_file
+
 
 def new_figure(width: float, height: float):
     """A matplotlib Figure of ``width`` × ``height`` inches, constrained layout, no pyplot state."""
@@ -18,7 +20,6 @@ def save_figure(fig, stem: str | Path, formats: Sequence[str] = ("png", "svg"), 
     paths = []
     for fmt in formats:
         path = Path(f"{stem}.{fmt}")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=dpi)
+        save_figure_file(fig, path, dpi=dpi)  # atomic, inside the output folder
         paths.append(path)
     return paths

@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .._files import save_figure as save_figure_file
+
 MEASURED = "#222222"
 START = "#2471a3"
 ESTIMATE = "#c0392b"
@@ -162,7 +164,7 @@ def calibration_figures(result, directory, *, dpi: int = 120) -> list[Path]:
                        ("correlation", correlation_figure)):
         fig = make(result)
         path = directory / f"calibration_{name}.png"
-        fig.savefig(path, dpi=dpi)
+        save_figure_file(fig, path, dpi=dpi)
         paths.append(path)
     return paths
 

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .._files import save_figure as save_figure_file
+
 from ..spectra import welch_psd
 from ._figure import new_figure
 
@@ -25,7 +27,7 @@ def psd_before_after(nominal, optimised, bands, path: str | Path) -> Path:
     ax.set_title("Rod acceleration before and after optimisation (shaded: objective bands)", fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    fig.savefig(path, dpi=120)
+    save_figure_file(fig, path, dpi=120)
     return Path(path)
 
 
@@ -44,7 +46,7 @@ def pareto(summary: dict, path: str | Path) -> Path:
     ax.set_ylabel("band rms change [dB re nominal]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.savefig(path, dpi=120)
+    save_figure_file(fig, path, dpi=120)
     return Path(path)
 
 
@@ -58,5 +60,5 @@ def convergence(summary: dict, path: str | Path) -> Path:
     ax.set_ylabel("best objective + penalty [dB]")
     ax.grid(alpha=0.3)
     ax.set_xticks(np.arange(len(gens)))
-    fig.savefig(path, dpi=120)
+    save_figure_file(fig, path, dpi=120)
     return Path(path)

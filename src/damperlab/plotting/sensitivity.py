@@ -14,6 +14,7 @@ from typing import Sequence
 
 import numpy as np
 
+from .._files import safe_name
 from ..errors import InputError
 from ._figure import new_figure, save_figure
 
@@ -255,7 +256,7 @@ def oat_figures(result, out_dir: str | Path, formats: Sequence[str] = ("png", "s
     for r in result.ranges:
         for kind, fig in (("pareto", pareto_chart(result, r)), ("map", contributor_map(result, r)),
                           ("psd", psd_overlays(result, r, top=top)), ("tornado", tornado(result, r))):
-            paths += save_figure(fig, out / f"oat_{kind}_{r}", formats)
+            paths += save_figure(fig, out / f"oat_{kind}_{safe_name(r)}", formats)
     return paths
 
 

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .._files import save_figure as save_figure_file
+
 from ..result import SimulationResult
 from ..spectra import welch_psd
 
@@ -33,7 +35,7 @@ def plot_psd(result: SimulationResult, path: str | Path, *, f_max: float = 500.0
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure_file(fig, path, dpi=120)
     plt.close(fig)
     return Path(path)
 
@@ -61,7 +63,7 @@ def plot_time_window(result: SimulationResult, path: str | Path, *, start: float
         ax.grid(True, alpha=0.3)
     fig.suptitle("Time window (+x from the top fixation toward the actuator)", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure_file(fig, path, dpi=120)
     plt.close(fig)
     return Path(path)
 
@@ -80,6 +82,6 @@ def plot_tracking(response: dict, path: str | Path) -> Path:
         ax.grid(True, alpha=0.3)
     fig.suptitle("Tester tracking of the drive (H1 estimate)", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure_file(fig, path, dpi=120)
     plt.close(fig)
     return Path(path)

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from .._files import safe_name
 from ..errors import InputError
 from ..executor import Executor, make_executor
 from ..parameters import Parameters, default_parameters, flatten, parameter_hash
@@ -347,7 +348,7 @@ class OATResult:
             names = [str(n) for n in sub["factor"].values if bool(sub["in_range"].sel(factor=n))]
             w = sub["weight"].sel(factor=names).values
             paths[f"weights_{r}_csv"] = write_csv(
-                out / f"oat_weights_{r}.csv", ["frequency [Hz]", *(f"w {n} ({self.psd_label})" for n in names)],
+                out / f"oat_weights_{safe_name(r)}.csv", ["frequency [Hz]", *(f"w {n} ({self.psd_label})" for n in names)],
                 ([float(fr), *w[:, i].tolist()] for i, fr in enumerate(sub["frequency"].values)))
         paths["band_rms_csv"] = write_csv(
             out / "oat_band_rms.csv", ["factor", "level [-]", *(f"rms {b} [{unit}]" for b in self.bands)],

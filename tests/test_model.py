@@ -7,6 +7,7 @@ from scipy.optimize import brentq
 
 import damperlab as dl
 from damperlab import rig
+from damperlab.modes import rest_modes
 from damperlab.model import compile_parameters, equilibrium_state, evaluate, N_SIGNALS, N_STATES
 from damperlab.physics.fluid import emulsion_specific_volume
 from damperlab.tracking import tracking_response
@@ -107,32 +108,10 @@ def test_rig_alone_oil_column_frequency():
     assert f_model == pytest.approx(f_theory, rel=0.10)
 
 
-def _jacobian_at_rest(params):
-    m = compile_parameters(params)
-    y = equilibrium_state(params, m)
-    grid = still_drive(1.0).samples(2000.0, 0.0)
-    sig = np.empty(N_SIGNALS)
-
-    def f(yy):
-        dy = np.empty(N_STATES)
-        evaluate(0.5, yy, m.constants, m.table_x, m.table_y, m.table_d, m.table_n, m.scales, *grid, dy, sig)
-        return dy
-    f0 = f(y)
-    assert np.max(np.abs(f0[:10] / m.state_scale[:10])) < 1e-3  # it is a rest state
-    jac = np.empty((N_STATES, N_STATES))
-    for j in range(N_STATES):
-        h = 1e-6 * m.state_scale[j]
-        e = np.zeros(N_STATES)
-        e[j] = h
-        jac[:, j] = (f(y + e) - f(y - e)) / (2 * h)
-    return jac[:11, :11]  # the reserve-inflow quadrature is not a dynamic state
-
-
 def test_closed_loop_at_rest_is_stable_and_the_stabilising_leak_matters():
-    eig = np.linalg.eigvals(_jacobian_at_rest(P))
-    assert np.max(eig.real) < 0
+    assert max(m.growth_rate for m in rest_modes(P)) < 0
     no_leak = dl.replace(P, {"rig.actuator.laminar_leakage": 0.0, "rig.servo_valve.null_width": 1e-9})
-    assert np.max(np.linalg.eigvals(_jacobian_at_rest(no_leak)).real) > 0  # docs/model.md: unstable as first written
+    assert rest_modes(no_leak)[0].growth_rate > 0  # docs/model.md: unstable as first written
 
 
 def test_a_nudge_decays():

@@ -5,11 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from damperlab import damper, rig
+from damperlab import damper, default_parameters, rig
+from damperlab.model import compile_parameters
 from damperlab.physics.fluid import (effective_bulk_modulus, emulsion_specific_volume, oil_density,
                                      solve_volume_pressure)
 from damperlab.physics.friction import tanh_friction
-from damperlab.physics.valves import odd_table_flow, orifice_flow, pair_net_flow, table_arrays, table_flow
+from damperlab.physics.valves import (odd_table_flow, orifice_flow, pair_net_flow, table_arrays, table_flow,
+                                      table_slope)
 
 RHO0, K, P0, RT_M = 850.0, 1.6e9, 1e5, 8.31 * 309.0 / 0.028
 
@@ -94,14 +96,48 @@ def test_valve_pair_zero_at_zero_smooth_and_monotone():
         return pair_net_flow(dp, tx, ty, td, 0, 4, 1.0, 1, 3, 1.0, delta)
     assert q(0.0) == 0.0
     h = 1e-3
-    slope_left = (q(0.0) - q(-h)) / h
-    slope_right = (q(h) - q(0.0)) / h
-    assert slope_left == pytest.approx(slope_right, rel=1e-4)  # C1 at zero although the tables' slopes differ
-    grid = np.linspace(-4e5, 3.7e6, 5000)
+    for at in (0.0, delta, -delta):  # C1 at zero (although the tables' slopes differ) and at the band's edges
+        slope_left = (q(at) - q(at - h)) / h
+        slope_right = (q(at + h) - q(at)) / h
+        assert slope_left == pytest.approx(slope_right, rel=1e-4)
+    grid = np.concatenate([np.linspace(-4e5, 3.7e6, 5000), np.linspace(-3 * delta, 3 * delta, 2001)])
+    grid.sort()
     assert np.all(np.diff([q(v) for v in grid]) > 0)
-    jump = abs(td[0, 0] - td[1, 0])
-    assert abs(q(3e6) - table_flow(3e6, tx, ty, td, 0, 4)) <= 0.5 * jump * delta * 1.0001
-    assert abs(q(-3e5) + table_flow(3e5, tx, ty, td, 1, 3)) <= 0.5 * jump * delta * 1.0001
+
+
+@pytest.mark.parametrize("scale_a, scale_b", [(1.0, 1.0), (0.7, 1.3), (1.3, 0.7)])
+def test_valve_pair_is_each_valves_own_table_outside_the_band(scale_a, scale_b):
+    """Regression: the old smoothing added a constant offset, 4.9x the base valve's flow at 0.02 bar."""
+    tx, ty, td = _tables()
+    delta = 1500.0
+    for dp in np.concatenate([np.geomspace(delta, 4e6, 200), [2 * delta]]):
+        qa = pair_net_flow(dp, tx, ty, td, 0, 4, scale_a, 1, 3, scale_b, delta)
+        qb = pair_net_flow(-dp, tx, ty, td, 0, 4, scale_a, 1, 3, scale_b, delta)
+        assert qa == pytest.approx(scale_a * table_flow(dp, tx, ty, td, 0, 4), rel=1e-12)
+        assert qb == pytest.approx(-scale_b * table_flow(dp, tx, ty, td, 1, 3), rel=1e-12)
+
+
+def test_valve_pair_default_tables_flow_ratios():
+    """Each default valve passes its own table flow at 0.02, 0.2, 1 and 3 bar (was 4.9x, 1.56x, 1.11x, 1.03x)."""
+    model = compile_parameters(default_parameters())
+    tx, ty, td, tn, sc = model.table_x, model.table_y, model.table_d, model.table_n, model.scales
+    delta = default_parameters().damper.valves.smoothing_pressure
+    for a, b in ((0, 1), (2, 3)):
+        for bar in (0.02, 0.2, 1.0, 3.0):
+            dp = bar * 1e5
+            assert dp >= delta
+            assert pair_net_flow(dp, tx, ty, td, a, tn[a], sc[a], b, tn[b], sc[b], delta) == pytest.approx(
+                table_flow(dp, tx, ty, td, a, tn[a]), rel=1e-3)
+            assert -pair_net_flow(-dp, tx, ty, td, a, tn[a], sc[a], b, tn[b], sc[b], delta) == pytest.approx(
+                table_flow(dp, tx, ty, td, b, tn[b]), rel=1e-3)
+
+
+def test_table_slope_matches_finite_differences():
+    tx, ty, td = _tables()
+    for dp in np.linspace(10.0, 5e6, 97):
+        h = 1e-3 * max(dp, 1.0)
+        fd = (table_flow(dp + h, tx, ty, td, 0, 4) - table_flow(dp - h, tx, ty, td, 0, 4)) / (2 * h)
+        assert table_slope(dp, tx, ty, td, 0, 4) == pytest.approx(fd, rel=1e-5)
 
 
 def test_odd_table_is_symmetric():

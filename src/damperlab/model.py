@@ -16,7 +16,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq, fsolve
+from scipy.optimize import brentq
 
 from . import damper, rig
 from .damper import VALVE_NAMES
@@ -26,7 +26,7 @@ from .parameters import Parameters, ParametricValve, derive
 from .physics._jit import jit
 from .physics.fluid import emulsion_specific_volume
 from .physics.friction import tanh_friction
-from .physics.valves import parametric_points, table_arrays
+from .physics.valves import pair_is_monotone, parametric_points, table_arrays
 
 STATES = ("rod_displacement", "rod_velocity", "tube_displacement", "tube_velocity", "rebound_mass",
           "compression_mass", "actuator_pressure_a", "actuator_pressure_b", "spool_position", "spool_velocity",
@@ -134,6 +134,11 @@ def compile_parameters(params: Parameters) -> CompiledModel:
         tx[i, :n], ty[i, :n], td[i, :n], tn[i] = x, y, slope, n
         tx[i, n:] = x[-1]
     scales = np.array([getattr(dm.valves, name).flow_scale for name in VALVE_NAMES])
+    for a, b in ((damper.PISTON_REBOUND, damper.PISTON_COMPRESSION), (damper.BASE_COMPRESSION, damper.BASE_INTAKE)):
+        if not pair_is_monotone(tx, ty, td, a, tn[a], scales[a], b, tn[b], scales[b], dm.valves.smoothing_pressure):
+            raise ParameterError(f"damper.valves.smoothing_pressure = {dm.valves.smoothing_pressure!r} Pa: the blend "
+                                 f"of {VALVE_NAMES[a]} and {VALVE_NAMES[b]} through zero is not monotone; use a width "
+                                 "well inside both tables' first interval")
     m_reb0 = d.rebound_volume_initial * d.oil_mass / params.damper.geometry.oil_volume
     m_com0 = d.compression_volume_initial * d.oil_mass / params.damper.geometry.oil_volume
     bar = 1e5 / fl.bulk_modulus  # relative mass change that moves a chamber pressure by 1 bar
@@ -331,19 +336,7 @@ def equilibrium_state(params: Parameters, model: CompiledModel) -> np.ndarray:
     leak = rig.leakage_flow(dp_act, 0.0, c["leak_cd"], c["leak_area"], c["actuator_density"],
                             c["transition_pressure"], c["leak_laminar"])
 
-    def flows(z):
-        x_v, p_a = z[0] * 1e-3, z[1] * 1e6
-        q_a, q_b = rig.servo_valve_flows(x_v, p_a, p_a - dp_act, c["supply_pressure"], c["return_pressure"],
-                                         c["valve_cd"], c["port_area"], c["actuator_density"],
-                                         c["transition_pressure"], c["null_width"])
-        return [(q_a - leak) * 1e6, (q_b + leak) * 1e6]
-
-    guess = [0.0, 0.5e-6 * (c["supply_pressure"] + c["return_pressure"] + dp_act)]
-    sol, info, _, _ = fsolve(flows, guess, full_output=True, xtol=1e-13)
-    if not np.max(np.abs(info["fvec"])) < 1e-9:  # flows in 1e-6 m^3/s: residual below 1e-15 m^3/s
-        raise ParameterError("the tester finds no rest state: the servo-valve cannot feed the cross-port leakage "
-                             f"({info.get('fvec')})")
-    x_v, p_a = sol[0] * 1e-3, sol[1] * 1e6
+    x_v, p_a = rest_spool(c, dp_act, leak)
     y = np.zeros(N_STATES)
     y[0] = stroke
     y[4] = v_reb / v_emu(p)
@@ -354,3 +347,40 @@ def equilibrium_state(params: Parameters, model: CompiledModel) -> np.ndarray:
     if not math.isfinite(y.sum()):
         raise ParameterError("static equilibrium is not finite; check the parameter set")
     return y
+
+
+def rest_spool(c: dict, dp_act: float, leak: float) -> tuple[float, float]:
+    """Spool offset [-] and chamber-A pressure [Pa] that feed the cross-port ``leak`` [m^3/s] at rest.
+
+    With the chamber pressures ``p_a`` and ``p_b = p_a − dp_act`` the valve must pass Q_A = Q_L
+    into A and Q_B = −Q_L into B. For a spool position x, Q_A decreases strictly in p_a, which
+    fixes p_a(x) by a bracketed root; the remaining balance r(x) = Q_B(x, p_a(x) − dp_act) + Q_L
+    decreases in x, so the rest state is one bracketed root in x over the whole spool range,
+    whatever the null width and the leak (tested from 1e-14 to 1e-9 m^3/(s·Pa)).
+    """
+    p_s, p_r = c["supply_pressure"], c["return_pressure"]
+
+    def valve(x, p_a):
+        return rig.servo_valve_flows(x, p_a, p_a - dp_act, p_s, p_r, c["valve_cd"], c["port_area"],
+                                     c["actuator_density"], c["transition_pressure"], c["null_width"])
+
+    def chamber_a(x):
+        lo, hi = p_r - (p_s - p_r), p_s + (p_s - p_r)
+        for _ in range(60):  # Q_A(p_a) − Q_L falls strictly in p_a: widen until it changes sign
+            if valve(x, lo)[0] - leak > 0.0 > valve(x, hi)[0] - leak:
+                return brentq(lambda p: valve(x, p)[0] - leak, lo, hi, xtol=1e-9, rtol=1e-15)
+            lo, hi = lo - 2.0 * (hi - lo), hi + 2.0 * (hi - lo)
+        raise ParameterError(f"the tester finds no rest state: chamber A cannot balance the leak {leak:.3g} m^3/s "
+                             f"at spool position {x:.3g}")
+
+    def balance(x):
+        return valve(x, chamber_a(x))[1] + leak
+
+    r_lo, r_hi = balance(-1.0), balance(1.0)
+    if not r_lo > 0.0 > r_hi:
+        raise ParameterError("the tester finds no rest state: the servo-valve cannot feed the cross-port leakage "
+                             f"{leak:.3g} m^3/s (flow balance {r_lo:.3g} and {r_hi:.3g} m^3/s at the spool's ends; "
+                             f"rig.actuator.laminar_leakage = {c['leak_laminar']!r}, "
+                             f"rig.actuator.leakage_area = {c['leak_area']!r})")
+    x_v = brentq(balance, -1.0, 1.0, xtol=1e-18, rtol=1e-14, maxiter=400)
+    return x_v, chamber_a(x_v)

@@ -3,8 +3,9 @@
 A tabulated characteristic is a monotone piecewise-cubic Hermite curve q(Δp) through the
 measured points (slopes from SciPy's PCHIP), continued linearly beyond the last point.
 A pair of one-directional valves that share a passage (piston rebound/compression, base
-compression/intake) meets at Δp = 0 with different slopes; the pair's net flow is smoothed
-over ``delta`` so that it is exactly zero and C¹ at Δp = 0 and monotone (docs/model.md).
+compression/intake) meets at Δp = 0 with different slopes; the pair's net flow is blended
+over |Δp| < ``delta`` only, so that it is exactly zero and C¹ at Δp = 0, monotone, and equal
+to each valve's own table outside the band (docs/model.md).
 """
 
 from __future__ import annotations
@@ -45,6 +46,26 @@ def table_flow(dp, x, y, d, row, n):
 
 
 @jit
+def table_slope(dp, x, y, d, row, n):
+    """Slope dq/dΔp [m^3/(s Pa)] of tabulated valve ``row`` at ``dp`` >= 0 [Pa] (:func:`table_flow`)."""
+    last = n - 1
+    if dp >= x[row, last]:
+        return d[row, last]
+    lo, hi = 0, last
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if x[row, mid] <= dp:
+            lo = mid
+        else:
+            hi = mid
+    h = x[row, hi] - x[row, lo]
+    t = (dp - x[row, lo]) / h
+    t2 = t * t
+    return ((6 * t2 - 6 * t) * (y[row, lo] - y[row, hi]) / h + (3 * t2 - 4 * t + 1) * d[row, lo]
+            + (3 * t2 - 2 * t) * d[row, hi])
+
+
+@jit
 def pair_net_flow(dp, x, y, d, a, na, scale_a, b, nb, scale_b, delta):
     """Net flow [m^3/s] through a pair of opposed valves, positive in valve a's direction.
 
@@ -59,19 +80,48 @@ def pair_net_flow(dp, x, y, d, a, na, scale_a, b, nb, scale_b, delta):
     scale_a, scale_b : float
         Flow scale factors [-].
     delta : float
-        Smoothing width [Pa] around Δp = 0.
+        Half-width [Pa] of the band around Δp = 0 where the two branches are blended.
 
     Notes
     -----
-    q = q_a(Δp) for Δp > 0, −q_b(−Δp) for Δp < 0, plus ½(g_a − g_b)(√(Δp² + δ²) − δ − |Δp|),
-    g the slopes at zero: zero at Δp = 0, C¹ there, and off by at most ½|g_a − g_b|·δ far away.
+    Exact outside the band: q = s_a·q_a(Δp) for Δp >= δ and −s_b·q_b(−Δp) for Δp <= −δ.
+    Inside it, each side is the cubic Hermite from (0, 0) with the common slope g0 to the
+    branch's value and slope at ±δ, plus a bump c·t²(1 − t)² (t = |Δp|/δ) that gives the blend
+    the branch's own mean flow over the band: q is zero and C¹ at 0 and C¹ at ±δ, and the
+    flow lost or gained in the band is second order, so results hardly depend on δ (tested:
+    the paper's test PSD between δ = 200 and 2000 Pa). g0 is the harmonic mean of the two
+    branches' secant slopes S = s·q(δ)/δ, never above twice the smaller one; monotonicity is
+    checked on the tables in use by :func:`damperlab.model.compile_parameters`.
     """
+    if dp >= delta:
+        return scale_a * table_flow(dp, x, y, d, a, na)
+    if dp <= -delta:
+        return -scale_b * table_flow(-dp, x, y, d, b, nb)
+    q_a = scale_a * table_flow(delta, x, y, d, a, na)
+    q_b = scale_b * table_flow(delta, x, y, d, b, nb)
+    g0 = 2.0 * q_a * q_b / (delta * (q_a + q_b)) if q_a + q_b > 0.0 else 0.0
     if dp >= 0.0:
-        q = scale_a * table_flow(dp, x, y, d, a, na)
+        t = dp / delta
+        row, n, scale, q_end, sign = a, na, scale_a, q_a, 1.0
     else:
-        q = -scale_b * table_flow(-dp, x, y, d, b, nb)
-    jump = scale_a * d[a, 0] - scale_b * d[b, 0]
-    return q + 0.5 * jump * (math.sqrt(dp * dp + delta * delta) - delta - abs(dp))
+        t = -dp / delta
+        row, n, scale, q_end, sign = b, nb, scale_b, q_b, -1.0
+    g_end = scale * table_slope(delta, x, y, d, row, n)
+    # mean flow over the band (Simpson: exact while the band lies in the table's first cubic piece)
+    # minus the Hermite blend's; the bump 30·t²(1 − t)² (zero value and slope at both ends) restores it
+    mean_table = (4.0 * scale * table_flow(0.5 * delta, x, y, d, row, n) + q_end) / 6.0
+    mean_blend = 0.5 * q_end + delta * (g0 - g_end) / 12.0
+    t2 = t * t
+    u = 1.0 - t
+    return sign * ((t2 * t - 2.0 * t2 + t) * delta * g0 + (3.0 * t2 - 2.0 * t2 * t) * q_end
+                   + (t2 * t - t2) * delta * g_end + 30.0 * (mean_table - mean_blend) * t2 * u * u)
+
+
+def pair_is_monotone(x, y, d, a, na, scale_a, b, nb, scale_b, delta, samples=257):
+    """True when a pair's blended net flow increases strictly across |Δp| <= 2δ (sampled)."""
+    grid = np.linspace(-2.0 * delta, 2.0 * delta, samples)
+    q = np.array([pair_net_flow(v, x, y, d, a, na, scale_a, b, nb, scale_b, delta) for v in grid])
+    return bool(np.all(np.diff(q) > 0.0))
 
 
 @jit

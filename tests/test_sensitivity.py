@@ -242,11 +242,11 @@ def test_failing_runs_are_recorded_and_the_study_completes(tmp_path):
     with make_executor(workers=2) as ex:
         result = run_oat_study(definition, p, ex, tmp_path / "store", response=response, progress=False)
         n_calls = len(_calls(log))
-        rerun = run_oat_study(definition, p, ex, tmp_path / "store", response=response, progress=False)
-        assert len(_calls(log)) == n_calls and rerun.report.computed == 0  # failures are not retried ...
-        retried = run_oat_study(definition, p, ex, tmp_path / "store", response=response, progress=False,
-                                retry_failed=True)
-        assert retried.report.computed == 2  # ... unless asked (the rejected rod is never sent)
+        kept = run_oat_study(definition, p, ex, tmp_path / "store", response=response, progress=False,
+                             retry_failed=False)
+        assert len(_calls(log)) == n_calls and kept.report.computed == 0  # failures kept if asked ...
+        retried = run_oat_study(definition, p, ex, tmp_path / "store", response=response, progress=False)
+        assert retried.report.computed == 2  # ... retried by default (the rejected rod is never sent)
     report = result.report
     assert (report.total, report.failed) == (11, 3)
     errors = {f["label"]: f["error"] for f in report.failures}

@@ -6,6 +6,7 @@
         outcomes = ex.map(fn, tasks)
     make_executor("local:4")                    # start a dask.distributed LocalCluster of 4 workers
     make_executor("tcp://10.0.0.5:8786")        # connect to a running Dask scheduler
+    make_executor(client)                       # use a dask.distributed.Client you made
     make_executor("serial")                     # in this process, one task after the other
 
 A task that raises an :class:`Exception` does not stop the others: its outcome carries the
@@ -13,14 +14,25 @@ error text and traceback. ``KeyboardInterrupt`` (and any other ``BaseException``
 whole map; outcomes already passed to ``on_result`` stay delivered, so a caller that persists
 them there can resume. Dask is an optional dependency, imported only when a Dask scheduler is
 asked for.
+
+Faults of the machinery are not failures of a task. A local worker process that dies (killed,
+out of memory, crashed in native code) breaks the pool; the pool is rebuilt and the tasks it
+lost are run again, up to :data:`MAX_ATTEMPTS` times each (Dask does the same for a lost
+worker: its ``allowed-failures``). Only a bounded window of tasks is in flight at a time, so
+the memory of this process does not grow with the number of tasks. Local workers watch this
+process and exit when it dies, so a killed study leaves no orphan workers.
 """
 
 from __future__ import annotations
 
+import collections
 import functools
 import os
 import pickle
+import select
+import signal
 import sys
+import threading
 import time
 import traceback
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -71,6 +83,52 @@ def _guarded(fn: Callable[[Any], Any], task: Any) -> tuple[Any, str | None, str 
     return value, None, None, time.perf_counter() - start
 
 
+MAX_ATTEMPTS = 3
+"""Times a task is started on a local pool before a worker death during it counts as its failure."""
+
+IN_FLIGHT_PER_WORKER = 2
+"""Tasks submitted ahead per worker: enough to keep workers busy, few enough to bound memory."""
+
+
+def _watch_parent(parent_pid: int) -> None:
+    """Exit this worker as soon as process ``parent_pid`` has ended (runs in a daemon thread)."""
+    try:
+        fd = os.pidfd_open(parent_pid)  # Linux >= 5.3: readable once the process has exited
+    except (AttributeError, OSError):
+        fd = None
+    if fd is not None:
+        select.select([fd], [], [])
+        os._exit(1)
+    while True:  # elsewhere: poll
+        try:
+            os.kill(parent_pid, 0)
+        except ProcessLookupError:
+            os._exit(1)
+        except PermissionError:
+            pass
+        time.sleep(0.5)
+
+
+def _worker_init(parent_pid: int, death_signal: bool) -> None:
+    """Initializer of local pool workers: die with the process that started the pool.
+
+    ``death_signal``: also ask Linux to SIGKILL this worker when its parent thread ends
+    (``prctl(PR_SET_PDEATHSIG)``); only set when the pool is started from the main thread, as
+    the signal follows the thread that forked. The watchdog thread covers every other case
+    (and a numba call holding the GIL delays it only until that call returns).
+    """
+    if death_signal and sys.platform.startswith("linux") and os.getppid() == parent_pid:
+        try:
+            import ctypes
+
+            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL), 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+        if os.getppid() != parent_pid:  # the parent died before the prctl
+            os._exit(1)
+    threading.Thread(target=_watch_parent, args=(parent_pid,), name="damperlab-parent-watch", daemon=True).start()
+
+
 def _available_cores() -> int:
     try:
         return len(os.sched_getaffinity(0))
@@ -83,11 +141,13 @@ class Executor:
 
     Parameters
     ----------
-    scheduler : str, optional
+    scheduler : str or dask.distributed.Client, optional
         None (default): a pool of local processes (``concurrent.futures``). ``"serial"``: in
         this process. ``"local"`` or ``"local:N"``: start a ``dask.distributed.LocalCluster``
-        of N single-threaded worker processes. An address with a scheme (``"tcp://host:port"``,
-        ``"tls://…"``, ``"inproc://…"``): connect to that Dask scheduler.
+        of N single-threaded worker processes, with its dashboard on 127.0.0.1 (a free port;
+        needs ``bokeh``). An address with a scheme (``"tcp://host:port"``, ``"tls://…"``,
+        ``"inproc://…"``): connect to that Dask scheduler. A ``Client`` (or a Dask cluster
+        object): use it; it is left open by :meth:`close`.
     workers : int, optional
         Number of local processes, or of LocalCluster workers for ``"local"``; default: the
         cores available to this process. Not allowed with a scheduler address (the cluster
@@ -105,7 +165,21 @@ class Executor:
         if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
             raise InputError(f"workers must be a positive integer, got {workers!r}")
         self.address: str | None = None
-        if scheduler is None or scheduler == "processes":
+        self._client = None
+        self._own_client = True
+        if scheduler is not None and not isinstance(scheduler, str):
+            if workers is not None:
+                raise InputError(f"workers={workers}: the Dask cluster given decides its own workers")
+            if hasattr(scheduler, "submit") and hasattr(scheduler, "scheduler_info"):  # a Client
+                self._client, self._own_client = scheduler, False
+                self.kind, self.workers = "dask", None
+                self.address = getattr(getattr(scheduler, "scheduler", None), "address", None) or "a Dask client"
+            elif isinstance(getattr(scheduler, "scheduler_address", None), str):  # a cluster object
+                self.kind, self.address, self.workers = "dask", scheduler.scheduler_address, None
+            else:
+                raise InputError(f"scheduler: expected an address string or a dask.distributed.Client, "
+                                 f"got {type(scheduler).__name__}")
+        elif scheduler is None or scheduler == "processes":
             self.kind = "processes"
             self.workers = workers or _available_cores()
         elif scheduler == "serial":
@@ -131,8 +205,9 @@ class Executor:
             raise InputError(f"unknown scheduler {scheduler!r}: expected none (local processes), 'serial', "
                              f"'local:N' or a Dask scheduler address such as tcp://host:8786")
         self._pool: ProcessPoolExecutor | None = None
-        self._client = None
         self._cluster = None
+        self.restarts = 0
+        """Local pools rebuilt after a worker died (over the life of this executor)."""
 
     # ------------------------------------------------------------------ description and lifetime
 
@@ -147,14 +222,34 @@ class Executor:
             return f"Dask LocalCluster of {self.workers} worker{'s' if self.workers != 1 else ''}"
         return f"Dask scheduler at {self.address}"
 
+    @property
+    def dashboard_link(self) -> str | None:
+        """URL of the Dask dashboard once connected (:meth:`start`), else None."""
+        if self._client is None:
+            return None
+        try:
+            return self._client.dashboard_link
+        except Exception:  # no dashboard (bokeh missing, or the scheduler runs none)
+            return None
+
+    def start(self) -> "Executor":
+        """Start the Dask cluster or connect to the scheduler now (else at the first map)."""
+        if self.kind in ("dask", "dask-local"):
+            self._dask_client()
+        return self
+
     def close(self) -> None:
-        """Shut down the process pool or the Dask client (and a LocalCluster it started)."""
+        """Shut down the process pool or the Dask client (and a LocalCluster it started).
+
+        A ``Client`` given by the caller stays open.
+        """
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
         if self._client is not None:
-            self._client.close()
-            self._client = None
+            if self._own_client:
+                self._client.close()
+                self._client = None
         if self._cluster is not None:
             self._cluster.close()
             self._cluster = None
@@ -219,49 +314,86 @@ class Executor:
                 for i, task in enumerate(tasks):
                     deliver(TaskOutcome(i, *_guarded(fn, task)))
             elif self.kind == "processes":
-                self._map_processes(fn, tasks, deliver)
+                self._map_processes(fn, tasks, deliver, bar)
             else:
                 self._map_dask(fn, tasks, deliver)
         finally:
             bar.close()
         return outcomes  # type: ignore[return-value]
 
-    def _map_processes(self, fn, tasks, deliver) -> None:
+    def _new_pool(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(max_workers=self.workers, initializer=_worker_init,
+                                   initargs=(os.getpid(), threading.current_thread() is threading.main_thread()))
+
+    def _map_processes(self, fn, tasks, deliver, bar) -> None:
         try:
             pickle.dumps(fn)
         except Exception as exc:
             raise InputError(f"the task function cannot be sent to worker processes ({exc}); use a "
                              "module-level function or functools.partial of one, or the 'serial' scheduler") from None
-        if self._pool is None:
-            self._pool = ProcessPoolExecutor(max_workers=self.workers)
         call = functools.partial(_guarded, fn)
-        futures = {self._pool.submit(call, task): i for i, task in enumerate(tasks)}
-        pending = set(futures)
-        broken = False
+        todo = collections.deque(range(len(tasks)))
+        attempts = collections.Counter()
+        in_flight: dict = {}
+        window = self.workers * IN_FLIGHT_PER_WORKER
         try:
-            while pending:
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                interrupt: BaseException | None = None
-                for future in sorted(done, key=futures.__getitem__):
-                    i = futures[future]
+            while todo or in_flight:
+                if self._pool is None:
+                    self._pool = self._new_pool()
+                while todo and len(in_flight) < window:
+                    i = todo.popleft()
                     try:
-                        deliver(TaskOutcome(i, *future.result()))
-                    except Exception as exc:  # the worker died (BrokenProcessPool) or the task did not pickle
-                        broken = broken or isinstance(exc, BrokenProcessPool)
-                        deliver(TaskOutcome(i, error=f"{type(exc).__name__}: {exc}",
-                                            traceback="".join(traceback.format_exception(exc))))
-                    except BaseException as exc:  # a task was interrupted: deliver the finished ones first
-                        interrupt = interrupt or exc
-                if interrupt is not None:
-                    raise interrupt
+                        future = self._pool.submit(call, tasks[i])
+                    except BrokenProcessPool:
+                        todo.appendleft(i)
+                        break
+                    attempts[i] += 1
+                    in_flight[future] = i
+                if not in_flight:  # broken before anything could be submitted
+                    self._drop_broken_pool(bar, 0)
+                    continue
+                done, _ = wait(in_flight, return_when=FIRST_COMPLETED)
+                lost = self._collect(done, in_flight, attempts, todo, deliver)
+                if lost:  # the pool is broken: every task still in it is lost too
+                    done, _ = wait(in_flight)
+                    lost += self._collect(done, in_flight, attempts, todo, deliver)
+                    self._drop_broken_pool(bar, lost)
         except BaseException:
-            for future in pending:
+            for future in in_flight:
                 future.cancel()
             raise
-        finally:
-            if broken:  # a dead worker leaves the pool unusable: the next map starts a fresh one
-                self._pool.shutdown(wait=False, cancel_futures=True)
-                self._pool = None
+
+    def _collect(self, done, in_flight, attempts, todo, deliver) -> int:
+        """Deliver finished futures; put tasks lost with a dead worker back in ``todo``; count them."""
+        lost = 0
+        interrupt: BaseException | None = None
+        for future in sorted(done, key=in_flight.__getitem__):
+            i = in_flight.pop(future)
+            try:
+                deliver(TaskOutcome(i, *future.result()))
+            except BrokenProcessPool as exc:
+                lost += 1
+                if attempts[i] < MAX_ATTEMPTS:
+                    todo.appendleft(i)
+                else:
+                    deliver(TaskOutcome(i, error=f"WorkerLost: a worker process died during each of the "
+                                                 f"{attempts[i]} attempts at this task ({exc})",
+                                        traceback="".join(traceback.format_exception(exc))))
+            except Exception as exc:  # the task or its result did not pickle
+                deliver(TaskOutcome(i, error=f"{type(exc).__name__}: {exc}",
+                                    traceback="".join(traceback.format_exception(exc))))
+            except BaseException as exc:  # a task was interrupted: deliver the finished ones first
+                interrupt = interrupt or exc
+        if interrupt is not None:
+            raise interrupt
+        return lost
+
+    def _drop_broken_pool(self, bar, lost: int) -> None:
+        """Discard a pool whose worker died; the next submission starts a fresh one."""
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        self._pool = None
+        self.restarts += 1
+        bar.note(f"a worker process died: pool restarted ({self.restarts} so far), {lost} task(s) resubmitted")
 
     def _dask_client(self):
         if self._client is None:
@@ -269,7 +401,7 @@ class Executor:
 
             if self.kind == "dask-local":
                 self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                             dashboard_address=None)
+                                             dashboard_address=_dashboard_address())
                 self._client = Client(self._cluster)
             else:
                 try:
@@ -282,29 +414,59 @@ class Executor:
         from dask.distributed import as_completed
 
         client = self._dask_client()
-        futures = client.map(functools.partial(_guarded, fn), tasks, pure=False)
-        index = {future.key: i for i, future in enumerate(futures)}
+        call = functools.partial(_guarded, fn)
+        todo = iter(range(len(tasks)))
+        index: dict = {}
+        queue = as_completed()
+
+        window = [0]
+
+        def top_up(recount: bool) -> None:  # the window follows the workers that have joined (>= 8 tasks)
+            if recount:
+                window[0] = max(8, IN_FLIGHT_PER_WORKER * sum(client.nthreads().values()))
+            while len(index) < window[0]:
+                i = next(todo, None)
+                if i is None:
+                    return
+                future = client.submit(call, tasks[i], pure=False)
+                index[future.key] = i
+                queue.add(future)
+
         try:
-            for future in as_completed(futures):
-                i = index[future.key]
+            top_up(True)
+            for count, future in enumerate(queue, 1):
+                i = index.pop(future.key)
                 try:
-                    deliver(TaskOutcome(i, *future.result()))
-                except Exception as exc:  # a worker was lost (KilledWorker) or the task could not be sent
-                    deliver(TaskOutcome(i, error=f"{type(exc).__name__}: {exc}",
-                                        traceback="".join(traceback.format_exception(exc))))
+                    outcome = TaskOutcome(i, *future.result())
+                except Exception as exc:  # a worker was lost too often (KilledWorker) or the task could not be sent
+                    outcome = TaskOutcome(i, error=f"{type(exc).__name__}: {exc}",
+                                          traceback="".join(traceback.format_exception(exc)))
+                future.release()  # the cluster forgets the result: memory stays bounded
+                top_up(count % 32 == 0)
+                deliver(outcome)
         except BaseException:
-            client.cancel(futures)
+            client.cancel(list(queue.futures))
             raise
 
 
-def make_executor(scheduler: str | None = None, workers: int | None = None) -> Executor:
+def _dashboard_address() -> str | None:
+    """Dashboard of a LocalCluster: 127.0.0.1 on a free port, or none without bokeh."""
+    try:
+        import bokeh  # noqa: F401  (the dashboard needs it)
+    except ImportError:
+        return None
+    return "127.0.0.1:0"
+
+
+def make_executor(scheduler=None, workers: int | None = None) -> Executor:
     """An :class:`Executor`: local processes by default, in this process, or on Dask.
 
     Parameters
     ----------
-    scheduler : str, optional
+    scheduler : str or dask.distributed.Client, optional
         None: local processes; ``"serial"``; ``"local"``/``"local:N"``: a Dask LocalCluster
-        of N workers; ``"tcp://host:port"``: a running Dask scheduler (see :class:`Executor`).
+        of N workers; ``"tcp://host:port"``: a running Dask scheduler; a ``Client``: that
+        client (see :class:`Executor`).
     workers : int, optional
         Local processes or LocalCluster workers; default: the available cores.
 
@@ -336,6 +498,13 @@ class _ProgressBar:
             if not ok:
                 self._bar.set_postfix_str(f"failed {self.failed}", refresh=False)
             self._bar.update(1)
+
+    def note(self, text: str) -> None:
+        """Print a line above the bar (on stderr even without a bar)."""
+        if self._bar is not None:
+            self._bar.write(f"damperlab: {text}", file=sys.stderr)
+        else:
+            print(f"damperlab: {text}", file=sys.stderr)
 
     def close(self) -> None:
         if self._bar is not None:

@@ -38,7 +38,10 @@ def register(subparsers) -> None:
     parser.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: all cores)")
     parser.add_argument("--out", metavar="DIR", default="sensitivity", help="output folder (default: sensitivity)")
     parser.add_argument("--store", metavar="DIR", help="run store for resuming (default: OUT/runs)")
-    parser.add_argument("--retry-failed", action="store_true", help="run again runs that failed before")
+    parser.add_argument("--retry-failed", action="store_true",
+                        help="run again runs that failed before (the default; kept for old scripts)")
+    parser.add_argument("--keep-failed", action="store_true",
+                        help="do not run again runs recorded as failed by an earlier call")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG/SVG figures")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_parameter_options(parser)
@@ -58,10 +61,17 @@ def run(args: argparse.Namespace) -> int:
     executor = make_executor(args.scheduler, args.workers)  # checks --scheduler/--workers before writing
     out = output_dir(args.out)
     store = Path(args.store) if args.store else out / "runs"
-    options = dict(progress=not args.no_progress, retry_failed=args.retry_failed)
+    if args.keep_failed and args.retry_failed:
+        raise InputError("--keep-failed and --retry-failed contradict each other: give one")
+    options = dict(progress=not args.no_progress, retry_failed=not args.keep_failed)
     with executor:
         print(f"damperlab sensitivity: {args.method} study {definition.name!r} on {executor.description}, "
               f"store {store}", file=sys.stderr)
+        if executor.kind in ("dask", "dask-local"):
+            link = executor.start().dashboard_link
+            print(f"damperlab sensitivity: Dask dashboard {link}" if link else
+                  "damperlab sensitivity: no Dask dashboard (install bokeh, or the scheduler runs none)",
+                  file=sys.stderr)
         if args.method == "oat":
             result = run_oat_study(definition, params, executor, store, **options)
         else:
@@ -80,8 +90,9 @@ def run(args: argparse.Namespace) -> int:
             top = result.ranking(band.name)[:3]
             key = "mu_star" if args.method == "morris" else "ST"
             print(f"  {band.name:>16}: " + ", ".join(f"{row['factor']} {key}={row[key]:.3g}" for row in top))
-    if report.failed:
-        print(f"damperlab sensitivity: {report.failed} of {report.total} runs failed; their errors are in "
-              f"{store / 'failures'} (rerun with --retry-failed to try them again)", file=sys.stderr)
     print(f"wrote {len(paths)} files to {out}")
+    if report.failed:  # the results hold NaN where runs failed: not a success
+        print(f"damperlab sensitivity: {report.failed} of {report.total} runs failed; their parameters and errors "
+              f"are in {store / 'failures'} (the same command tries them again)", file=sys.stderr)
+        return 1
     return 0

@@ -363,7 +363,7 @@ class GlobalResult:
 def run_global_study(definition: "StudyDefinition", parameters: Parameters | None = None,
                      executor: Executor | None = None, store_dir: str | Path | None = None, *,
                      method: str = "sobol", response=None, progress: bool = True,
-                     retry_failed: bool = False) -> GlobalResult:
+                     retry_failed: bool = True) -> GlobalResult:
     """Morris or Sobol sensitivity of the band rms of the response, per band of the definition.
 
     Parameters
@@ -384,7 +384,7 @@ def run_global_study(definition: "StudyDefinition", parameters: Parameters | Non
     progress : bool
         Show a progress bar.
     retry_failed : bool
-        Run again runs that failed in an earlier call.
+        Run again runs that failed in an earlier call (default; False keeps them).
 
     Returns
     -------

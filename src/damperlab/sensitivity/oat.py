@@ -107,7 +107,7 @@ def oat_runs(definition: StudyDefinition, parameters: Parameters,
 
 def run_oat_study(definition: StudyDefinition, parameters: Parameters | None = None,
                   executor: Executor | None = None, store_dir: str | Path | None = None, *,
-                  response=None, progress: bool = True, retry_failed: bool = False) -> "OATResult":
+                  response=None, progress: bool = True, retry_failed: bool = True) -> "OATResult":
     """Run (or resume) the one-at-a-time study and analyse it.
 
     Parameters
@@ -127,7 +127,7 @@ def run_oat_study(definition: StudyDefinition, parameters: Parameters | None = N
     progress : bool
         Show a progress bar.
     retry_failed : bool
-        Run again runs recorded as failed by an earlier call.
+        Run again runs recorded as failed by an earlier call (default; False keeps them).
 
     Returns
     -------

@@ -66,6 +66,9 @@ class SimulatedPSD:
         Welch window (paper: Hamming).
     overlap : float
         Segment overlap as a fraction of ``nperseg`` (paper: 0.5).
+    substeps : int
+        Solver substeps per output sample (:func:`damperlab.simulate`; default 5). A
+        study retries a run that fails numerically once with :meth:`tightened`.
     """
 
     drive: Drive
@@ -73,6 +76,7 @@ class SimulatedPSD:
     nperseg: int = 512
     window: str = "hamming"
     overlap: float = 0.5
+    substeps: int = 5
 
     def __post_init__(self) -> None:
         if self.signal not in SIGNALS:
@@ -85,13 +89,24 @@ class SimulatedPSD:
 
     def describe(self) -> dict[str, Any]:
         """Drive, signal, Welch settings and package version (enters the run key)."""
-        return {"kind": "simulated_psd", "signal": self.signal, "drive": describe_drive(self.drive),
-                "welch": {"nperseg": self.nperseg, "window": self.window, "overlap": self.overlap},
-                "damperlab_version": package_version()}
+        out = {"kind": "simulated_psd", "signal": self.signal, "drive": describe_drive(self.drive),
+               "welch": {"nperseg": self.nperseg, "window": self.window, "overlap": self.overlap},
+               "damperlab_version": package_version()}
+        if self.substeps != 5:  # the default stays out, so stores written before keep their keys
+            out["substeps"] = self.substeps
+        return out
+
+    def tightened(self) -> "SimulatedPSD":
+        """The same response at tighter solver settings: twice the substeps."""
+        return dataclasses.replace(self, substeps=2 * self.substeps)
+
+    def solver_settings(self) -> dict[str, Any]:
+        """Solver settings of :func:`damperlab.simulate` this response uses."""
+        return {"substeps": self.substeps}
 
     def __call__(self, parameters: Parameters) -> dict[str, np.ndarray]:
         """Simulate and return ``frequency`` [Hz] and ``psd`` [(unit)^2/Hz] of the signal."""
-        result = simulate(parameters, self.drive)
+        result = simulate(parameters, self.drive, substeps=self.substeps)
         f, psd = welch_psd(result[self.signal], fs=result.sample_rate, nperseg=self.nperseg,
                            window=self.window, overlap=self.overlap)
         return {"frequency": f, "psd": psd}

@@ -12,13 +12,16 @@ import numpy as np
 
 from ..errors import InputError, ParameterError, SimulationError
 from ..executor import Executor, TaskOutcome
-from ..parameters import Parameters, parameter_hash, replace
+from ..parameters import Parameters, flatten, parameter_hash, replace
 from .store import StudyStore, run_key
 
 
 @dataclass(frozen=True)
 class Run:
-    """One planned run: a label, the parameter changes and the resulting parameter set.
+    """One planned run: a label, the parameter changes and the base they apply to.
+
+    The parameter set itself is built where the run executes (and on demand by
+    :attr:`parameters`), so a plan of many thousands of runs holds only their changes.
 
     Attributes
     ----------
@@ -28,17 +31,31 @@ class Run:
         Human-readable name, e.g. ``"topmount_stiffness x1.1"``.
     changes : dict
         Dotted path → value, relative to the study's base parameter set.
-    parameters : Parameters or None
-        The parameter set, or None if the changes were rejected (see ``error``).
+    base : Parameters
+        The study's base parameter set (shared by every run of a plan).
     error : str or None
-        Why the parameter set could not be built.
+        Why the parameter set could not be built (the run fails without being sent).
+    parameter_hash : str or None
+        :func:`damperlab.parameter_hash` of the run's parameter set.
     """
 
     key: str
     label: str
     changes: dict[str, Any]
-    parameters: Parameters | None
+    base: Parameters | None = field(default=None, repr=False, compare=False)
     error: str | None = None
+    parameter_hash: str | None = None
+
+    @property
+    def parameters(self) -> Parameters | None:
+        """The run's parameter set, or None if its changes were rejected."""
+        if self.error is not None or self.base is None:
+            return None
+        return _build(self.base, self.label, self.changes)
+
+
+def _build(base: Parameters, label: str, changes: Mapping[str, Any]) -> Parameters:
+    return replace(base, changes, source=f"sensitivity run {label}")
 
 
 def plan_run(base: Parameters, changes: Mapping[str, Any], label: str, computation: Mapping[str, Any]) -> Run:
@@ -57,12 +74,12 @@ def plan_run(base: Parameters, changes: Mapping[str, Any], label: str, computati
     """
     changes = dict(changes)
     try:
-        params = replace(base, changes, source=f"sensitivity run {label}")
+        params = _build(base, label, changes)
     except ParameterError as exc:
         text = json.dumps({"base": parameter_hash(base), "changes": sorted(changes.items()),
                            "computation": computation}, sort_keys=True, default=str)
-        return Run(hashlib.sha256(text.encode()).hexdigest()[:20], label, changes, None, f"ParameterError: {exc}")
-    return Run(run_key(params, computation), label, changes, params)
+        return Run(hashlib.sha256(text.encode()).hexdigest()[:20], label, changes, base, f"ParameterError: {exc}")
+    return Run(run_key(params, computation), label, changes, base, parameter_hash=parameter_hash(params))
 
 
 @dataclass
@@ -80,7 +97,13 @@ class RunReport:
     failed : int
         Runs without a result (this call's failures and earlier ones not retried).
     failures : list of dict
-        The failure records: label, parameter changes, error text, traceback.
+        The failure records: label, parameter changes and values, error text, traceback.
+    retried : int
+        Runs that failed numerically and succeeded at the tighter solver settings.
+    recovered : int
+        Corrupt run files found in the store, deleted and computed again.
+    restarts : int
+        Local worker pools rebuilt after a worker died (their runs were resubmitted).
     """
 
     total: int
@@ -88,15 +111,26 @@ class RunReport:
     reused: int
     failed: int
     failures: list[dict[str, Any]] = field(default_factory=list)
+    retried: int = 0
+    recovered: int = 0
+    restarts: int = 0
+
+    @property
+    def complete(self) -> bool:
+        """True if every run of the study has a result."""
+        return self.failed == 0
 
     def summary(self) -> str:
         """One line, e.g. ``"33 runs: 33 computed, 0 reused, 1 failed"``."""
-        return f"{self.total} runs: {self.computed} computed, {self.reused} reused, {self.failed} failed"
+        text = f"{self.total} runs: {self.computed} computed, {self.reused} reused, {self.failed} failed"
+        extras = [f"{n} {what}" for n, what in ((self.retried, "succeeded at tighter solver settings"),
+                                                (self.recovered, "corrupt in the store and recomputed"),
+                                                (self.restarts, "worker pool restarts")) if n]
+        return text + (f" ({', '.join(extras)})" if extras else "")
 
 
-def _evaluate(response: Callable[[Parameters], Mapping[str, Any]], parameters: Parameters) -> dict[str, np.ndarray]:
-    """Run ``response`` on one parameter set and check its spectrum (executed on a worker)."""
-    out = response(parameters)
+def _checked(out: Mapping[str, Any]) -> dict[str, np.ndarray]:
+    """The spectrum of a response, checked."""
     try:
         f = np.asarray(out["frequency"], dtype=float)
         psd = np.asarray(out["psd"], dtype=float)
@@ -105,12 +139,47 @@ def _evaluate(response: Callable[[Parameters], Mapping[str, Any]], parameters: P
     if f.ndim != 1 or psd.shape != f.shape:
         raise InputError(f"response: frequency and psd must be 1-D of equal length, got {f.shape} and {psd.shape}")
     if not np.all(np.isfinite(psd)):
-        raise InputError("response: the PSD holds NaN or inf")
+        raise SimulationError("response: the PSD holds NaN or inf")
     return {"frequency": f, "psd": psd}
 
 
+def _evaluate(response, base: Parameters, task: tuple[str, Mapping[str, Any]]):
+    """Build one run's parameters and compute its spectrum (executed on a worker).
+
+    A numerical failure (:class:`SimulationError`) is tried once more with
+    ``response.tightened()`` (for :class:`~damperlab.sensitivity.SimulatedPSD`: twice the
+    substeps) when the response offers it.
+
+    Returns
+    -------
+    arrays : dict
+        ``frequency`` [Hz] and ``psd``.
+    note : dict or None
+        How the retry went, if there was one.
+    """
+    label, changes = task
+    params = _build(base, label, changes)
+    try:
+        return _checked(response(params)), None
+    except SimulationError as first:
+        tightened = getattr(response, "tightened", None)
+        if tightened is None:
+            raise
+        retry = tightened()
+        settings = getattr(retry, "solver_settings", lambda: {})()
+        try:
+            arrays = _checked(retry(params))
+        except SimulationError as second:
+            raise SimulationError(f"{second} (retried at {_settings_text(settings)} after: {first})") from None
+        return arrays, {"retried_after": f"SimulationError: {first}", "solver": settings}
+
+
+def _settings_text(settings: Mapping[str, Any]) -> str:
+    return ", ".join(f"{k}={v}" for k, v in settings.items()) or "tighter solver settings"
+
+
 def evaluate_runs(runs: Sequence[Run], response, executor: Executor, store: StudyStore, *,
-                  progress: bool = True, retry_failed: bool = False, description: str = "runs") -> RunReport:
+                  progress: bool = True, retry_failed: bool = True, description: str = "runs") -> RunReport:
     """Compute the runs missing from ``store`` and persist each as soon as it finishes.
 
     Parameters
@@ -119,7 +188,8 @@ def evaluate_runs(runs: Sequence[Run], response, executor: Executor, store: Stud
         The study's runs (duplicated keys are computed once).
     response : callable
         ``response(parameters) -> {"frequency", "psd"}`` with ``describe()`` (see
-        :mod:`damperlab.sensitivity.response`).
+        :mod:`damperlab.sensitivity.response`); optionally ``tightened()``, the same
+        response at tighter solver settings, used once for a run that fails numerically.
     executor : Executor
         Where the runs execute.
     store : StudyStore
@@ -127,7 +197,8 @@ def evaluate_runs(runs: Sequence[Run], response, executor: Executor, store: Stud
     progress : bool
         Show the executor's progress bar.
     retry_failed : bool
-        Run again the runs recorded as failed by an earlier call.
+        Run again the runs recorded as failed by an earlier call (default). False keeps
+        those failures (runs whose parameters were rejected are never sent).
     description : str
         Label of the progress bar.
 
@@ -140,35 +211,61 @@ def evaluate_runs(runs: Sequence[Run], response, executor: Executor, store: Stud
         first.setdefault(run.key, run)
     unique = list(first.values())
     computation = response.describe()
-    reused = sum(1 for run in unique if run.key in store)
-    todo = []
+    reused = recovered = 0
+    todo: list[Run] = []
+    base = None
     for run in unique:
-        if run.key in store or (store.failure(run.key) is not None and not retry_failed):
+        if run.key in store:
+            if store.verify(run.key):
+                reused += 1
+                continue
+            recovered += 1
+        elif store.failure(run.key) is not None and not retry_failed:
             continue
-        if run.parameters is None:
+        if run.error is not None or run.base is None:
             store.record_failure(run.key, _meta(run, computation), run.error or "invalid parameters")
             continue
+        if base is None:
+            base = run.base
+        elif run.base is not base:
+            raise InputError("evaluate_runs: the runs of one call must share one base parameter set")
         todo.append(run)
+    retried = 0
 
     def persist(outcome: TaskOutcome) -> None:
+        nonlocal retried
         run = todo[outcome.index]
         meta = _meta(run, computation, outcome.elapsed)
         if outcome.ok:
-            store.save(run.key, outcome.value, meta)
+            arrays, note = outcome.value
+            if note:
+                meta["solver_retry"] = note
+                retried += 1
+            store.save(run.key, arrays, meta)
         else:
+            meta["parameters"] = _values(run)
             store.record_failure(run.key, meta, outcome.error or "", outcome.traceback)
 
-    executor.map(functools.partial(_evaluate, response), [run.parameters for run in todo], on_result=persist,
-                 progress=progress, description=description)
+    restarts = executor.restarts
+    if todo:
+        executor.map(functools.partial(_evaluate, response, base), [(run.label, run.changes) for run in todo],
+                     on_result=persist, progress=progress, description=description)
     failures = [record for record in (store.failure(run.key) for run in unique) if record is not None]
-    return RunReport(len(unique), len(todo), reused, len(failures), failures)
+    return RunReport(len(unique), len(todo), reused, len(failures), failures, retried, recovered,
+                     executor.restarts - restarts)
+
+
+def _values(run: Run) -> dict[str, Any]:
+    """Every parameter value of a run (dotted path → value), for its failure record."""
+    params = run.parameters
+    return flatten(params) if params is not None else {}
 
 
 def _meta(run: Run, computation: Mapping[str, Any], elapsed: float | None = None) -> dict[str, Any]:
     meta: dict[str, Any] = {"label": run.label, "changes": run.changes, "computation": dict(computation)}
-    if run.parameters is not None:
-        meta["parameter_hash"] = parameter_hash(run.parameters)
-        meta["parameter_set"] = run.parameters.name
+    if run.error is None and run.base is not None:
+        meta["parameter_hash"] = run.parameter_hash
+        meta["parameter_set"] = run.base.name
     if elapsed is not None:
         meta["run_time"] = elapsed
     return meta

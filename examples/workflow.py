@@ -81,7 +81,7 @@ def main(out: Path, quick: bool) -> Path:
                                  progress=False)
     (out / "optimize").mkdir(exist_ok=True)
     (out / "optimize" / "optimize.json").write_text(json.dumps(design.to_dict(), indent=2, default=float))
-    print(f"optimise: {design.to_dict()['improvement_dB'][0]:+.2f} dB in 50-500 Hz, "
+    print(f"optimise: {design.to_dict()['change_dB'][0]:+.2f} dB in 50-500 Hz (negative = less vibration), "
           f"F-v margin {design.best['fv_margin']:.2f}")
 
     # 6. one offline HTML report of everything

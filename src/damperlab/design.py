@@ -12,6 +12,7 @@ also gives the Pareto front of vibration against F–v deviation.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -23,8 +24,8 @@ from scipy.optimize import differential_evolution
 from .drives import RandomDrive
 from .errors import InputError
 from .fv import FVTarget, compare_to_target, fv_from_model
-from .parameters import Parameters, default_parameters, field_info, flatten, replace
-from .simulation import simulate
+from .parameters import Parameters, default_parameters, field_info, flatten, parameter_hash, replace
+from .simulation import package_version, simulate
 from .spectra import band_rms, welch_psd
 
 DEFAULT_FACTORS = {  # path: (lower, upper) bounds of the design search [J]
@@ -35,6 +36,10 @@ DEFAULT_FACTORS = {  # path: (lower, upper) bounds of the design search [J]
 }
 DEFAULT_BANDS = ((50.0, 500.0),)  # the paper's rattle range [Hz]
 PENALTY = 10.0  # dB of objective per unit of normalised F–v excess beyond the band [J]
+NEAR_BOUND = 0.05  # a factor within this fraction of its range from a bound is reported as "near the bound" [J]
+UNUSED_MARGIN = 0.5  # an F–v margin above this (half the tolerance unused) is reported [J]
+SHORT_SEARCH = 10  # fewer generations than this: the report calls the search short [J]
+SIGN_CONVENTION = "change of band rms re the nominal design [dB]; negative = less vibration"
 
 
 @dataclass(frozen=True)
@@ -142,6 +147,70 @@ class DesignResult:
     seed: int
     wall_time: float
     failures: int
+    population: int = 0
+
+    @property
+    def generations(self) -> int:
+        """Generations run after the initial population."""
+        return max(0, len(self.history) - 1)
+
+    def best_parameters(self, name: str | None = None) -> Parameters:
+        """The chosen design as a parameter set named ``name`` (default ``<nominal name>-optimised``)."""
+        params = self.problem.design(self.best["x"])
+        return dataclasses.replace(params, name=name or f"{self.problem.parameters.name}-optimised")
+
+    def notes(self) -> list[str]:
+        """Plain-language remarks on the outcome: factors near a bound, unused F–v margin, a short search."""
+        notes = []
+        for i, (path, (lo, hi)) in enumerate(self.problem.factors.items()):
+            where = (self.best["x"][i] - lo) / (hi - lo)
+            if min(where, 1 - where) < NEAR_BOUND:
+                side, bound = ("lower", lo) if where < 0.5 else ("upper", hi)
+                notes.append(f"{path} = {self.best['x'][i]:.4g} is {100 * min(where, 1 - where):.1f} % of its range "
+                             f"from its {side} bound {bound:.4g}: the optimum may lie beyond it (widen the bound)")
+        margin = self.best["fv_margin"]
+        if margin > UNUSED_MARGIN:
+            notes.append(f"the chosen design uses only {100 * (1 - margin):.0f} % of the F–v tolerance "
+                         f"({100 * margin:.0f} % of the margin unused): the F–v band is not what limits it")
+        elif margin < 0:
+            notes.append(f"no evaluated design stays inside the F–v band (margin {margin:.2f}); the least violating is shown")
+        if self.generations < SHORT_SEARCH:
+            notes.append(f"a short search: {self.generations} generation(s) after an initial population of "
+                         f"{self.population_size} designs, {len(self.evaluations)} designs evaluated; the result is a "
+                         "better design, not a converged optimum")
+        if self.best is self.nominal:
+            notes.append("no evaluated design beat the nominal one")
+        return notes
+
+    @property
+    def population_size(self) -> int:
+        """Designs per generation (SciPy's ``popsize`` × number of factors)."""
+        return self.population * len(self.problem.factors)
+
+    def to_xarray(self):
+        """Every evaluated design as an ``xarray.Dataset`` over ``design``: factor values, band change [dB],
+        F–v margin [1]; attributes hold the bands, the sign convention and the search settings."""
+        import xarray as xr
+
+        names = list(self.problem.factors)
+        x = np.array([e["x"] for e in self.evaluations], dtype=float).reshape(-1, len(names))
+        data = {name: ("design", x[:, i], {"units": field_info(name)["unit"], "long_name": name})
+                for i, name in enumerate(names)}
+        data["objective"] = ("design", [e["objective_db"] for e in self.evaluations],
+                             {"units": "dB", "long_name": SIGN_CONVENTION})
+        data["fv_margin"] = ("design", [e["fv_margin"] for e in self.evaluations],
+                             {"units": "1", "long_name": "1 - max |F-v deviation| / tolerance (>= 0 inside the band)"})
+        return xr.Dataset(data, attrs={"bands_Hz": json_list(self.problem.bands), "seed": self.seed,
+                                       "generations": self.generations, "population": self.population_size,
+                                       "parameter_hash": parameter_hash(self.problem.parameters)})
+
+    def _repr_html_(self) -> str:
+        d = self.to_dict()
+        rows = "".join(f"<tr><td>{b[0]:.0f}–{b[1]:.0f} Hz</td><td>{c:+.2f} dB</td></tr>"
+                       for b, c in zip(d["bands_Hz"], d["change_dB"]))
+        return (f"<b>DesignResult</b>: {len(self.evaluations)} designs, F–v margin {d['fv_margin_optimised']:.2f}"
+                f"<table><tr><th>band</th><th>change (negative = less vibration)</th></tr>{rows}</table>"
+                + "".join(f"<div>note: {n}</div>" for n in d["notes"]))
 
     def pareto_front(self) -> list[dict]:
         """Evaluated designs not dominated in (objective dB, F–v deviation = 1 − margin)."""
@@ -158,9 +227,11 @@ class DesignResult:
     def to_dict(self) -> dict:
         """JSON-ready summary: changed design, improvement per band, F–v margin per point."""
         names = list(self.problem.factors)
-        improvement = [20 * math.log10(n / b) for n, b in zip(self.nominal["band_rms"], self.best["band_rms"])]
+        change = [20 * math.log10(b / n) for n, b in zip(self.nominal["band_rms"], self.best["band_rms"])]
+        best = self.best_parameters()
         return {
             "objective": "weighted mean change of rod-acceleration band rms [dB re nominal]",
+            "sign_convention": SIGN_CONVENTION,
             "constraint": f"F-v inside the target band (programme {self.problem.programme!r}); "
                           "margin = 1 - max |deviation| / tolerance",
             "bands_Hz": [list(b) for b in self.problem.bands], "weights": list(self.problem.weights),
@@ -168,12 +239,20 @@ class DesignResult:
                             "bounds": list(self.problem.factors[n]), "unit": field_info(n)["unit"]}
                         for i, n in enumerate(names)},
             "band_rms_nominal_m_s2": self.nominal["band_rms"], "band_rms_optimised_m_s2": self.best["band_rms"],
-            "improvement_dB": improvement, "objective_dB": self.best["objective_db"],
+            "change_dB": change, "objective_dB": self.best["objective_db"],
             "fv_margin_nominal": self.nominal["fv_margin"], "fv_margin_optimised": self.best["fv_margin"],
             "fv_points": self.best["fv_rows"], "inside_band": self.best["fv_margin"] >= 0,
             "evaluations": len(self.evaluations), "failed_evaluations": self.failures,
             "history": self.history, "pareto_front": [{"x": e["x"], "objective_dB": e["objective_db"],
                                                        "fv_deviation": 1 - e["fv_margin"]} for e in self.pareto_front()],
+            "search": {"method": "differential evolution (scipy), penalty on the F-v excess",
+                       "population_per_factor": self.population, "population": self.population_size,
+                       "generations": self.generations, "evaluations": len(self.evaluations)},
+            "notes": self.notes(),
+            "nominal_parameter_set": self.problem.parameters.name,
+            "nominal_parameter_hash": parameter_hash(self.problem.parameters),
+            "optimised_parameter_set": best.name, "parameter_hash": parameter_hash(best),
+            "damperlab_version": package_version(),
             "seed": self.seed, "wall_time_s": self.wall_time,
         }
 
@@ -206,6 +285,7 @@ def optimize_design(problem: DesignProblem, executor, *, seed: int = 0, populati
     evaluations: list[dict] = []
     history: list[dict] = []
     failures = 0
+    calls = 0
     start = time.perf_counter()
     fn = _Penalised(problem)
 
@@ -213,9 +293,10 @@ def optimize_design(problem: DesignProblem, executor, *, seed: int = 0, populati
         return e["objective_db"] + PENALTY * max(0.0, -e["fv_margin"])
 
     def workers(func, xs):  # DE hands a wrapper of our function; run the raw problem instead
-        nonlocal failures
-        outcomes = executor.map(fn, [np.asarray(x, dtype=float) for x in xs], progress=progress,
-                                description=f"optimize generation {len(history)}")
+        nonlocal failures, calls
+        label = "optimize: initial population" if calls == 0 else f"optimize generation {calls}/{iterations}"
+        calls += 1
+        outcomes = executor.map(fn, [np.asarray(x, dtype=float) for x in xs], progress=progress, description=label)
         values = []
         for o in outcomes:
             if o.ok:
@@ -224,6 +305,9 @@ def optimize_design(problem: DesignProblem, executor, *, seed: int = 0, populati
             else:
                 failures += 1
                 values.append(1e6)
+        if not history:  # the initial population: generation 0
+            i = int(np.argmin(values))
+            history.append({"generation": 0, "best_x": [float(v) for v in xs[i]], "best_penalised_dB": float(values[i])})
         return values
 
     def callback(intermediate_result):
@@ -240,11 +324,19 @@ def optimize_design(problem: DesignProblem, executor, *, seed: int = 0, populati
     best = min(pool, key=penalised) if pool else nominal
     if nominal["fv_margin"] >= 0 and penalised(nominal) <= penalised(best):
         best = nominal
-    return DesignResult(problem, nominal, best, evaluations, history, seed, time.perf_counter() - start, failures)
+    return DesignResult(problem, nominal, best, evaluations, history, seed, time.perf_counter() - start, failures,
+                        population)
 
 
 def _unused(x):  # pragma: no cover - the workers callable evaluates the problem itself
     raise AssertionError("differential evolution evaluates through the executor")
+
+
+def json_list(bands) -> str:
+    """Bands as a JSON text (netCDF attributes hold no nested lists)."""
+    import json
+
+    return json.dumps([list(b) for b in bands])
 
 
 def _power_of_two(n: int) -> bool:

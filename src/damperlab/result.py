@@ -64,23 +64,76 @@ class SimulationResult:
             "damper_force_max_N": float(force.max()), "damper_force_min_N": float(force.min()),
             "peak_force_N": float(np.max(np.abs(force))),
             "min_chamber_pressure_Pa": float(min(self["rebound_pressure"].min(), self["compression_pressure"].min())),
-            "run_time_s": self.attrs.get("run_time"), "damperlab_version": self.attrs.get("damperlab_version"),
+            "run_time_s": self.attrs.get("run_time"), "compile_time_s": self.attrs.get("compile_time"),
+            "damperlab_version": self.attrs.get("damperlab_version"),
         }
 
+    def psd(self, signal: str = "rod_acceleration", *, resolution: float | None = None, nperseg: int | None = None,
+            f_max: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """One-sided PSD of a signal by Welch's method with the paper's preset (Hamming, 50 % overlap).
+
+        Parameters
+        ----------
+        signal : str
+            Signal name (default the rod acceleration).
+        resolution : float, optional
+            Frequency step [Hz]; sets the segment length to ``round(fs / resolution)`` samples
+            (finer steps average fewer segments). Default: the paper's 512 samples (3.9 Hz at 2 kHz).
+        nperseg : int, optional
+            Segment length [samples], instead of ``resolution``.
+        f_max : float, optional
+            Keep frequencies up to this [Hz].
+
+        Returns
+        -------
+        f : ndarray
+            Frequencies [Hz].
+        psd : ndarray
+            PSD [(unit of the signal)^2/Hz].
+        """
+        from .spectra import welch_psd
+
+        fs = self.sample_rate
+        if resolution is not None:
+            if not resolution > 0:
+                raise InputError(f"psd resolution {resolution!r} Hz: must be positive")
+            nperseg = int(round(fs / resolution))
+        n = min(int(nperseg or 512), len(self.time))
+        f, p = welch_psd(self[signal], fs, nperseg=n)
+        keep = f <= f_max if f_max is not None else slice(None)
+        return f[keep], p[keep]
+
+    def _repr_html_(self) -> str:
+        """Notebook summary: the key numbers and the signals with their units (no array dump)."""
+        import html
+
+        s = self.summary()
+        rows = "".join(f"<tr><td>{html.escape(k)}</td><td>{html.escape(_short(v))}</td></tr>" for k, v in s.items()
+                       if not isinstance(v, dict))
+        signals = ", ".join(f"{html.escape(k)} [{html.escape(self.units.get(k, ''))}]" for k in self.signals)
+        return (f"<b>SimulationResult</b> {html.escape(self.parameters.name)}: {len(self.time)} samples at "
+                f"{self.sample_rate:g} Hz<table>{rows}</table><small>signals: {signals}</small>")
+
     def to_xarray(self):
-        """The result as an ``xarray.Dataset``: one variable per signal, units as attributes.
+        """The result as an ``xarray.Dataset`` in CF-1.8 form: one variable per signal with
+        ``long_name`` and UDUNITS ``units`` ("1" for dimensionless).
 
         The parameter set is stored as JSON in the attribute ``parameters``.
         """
         import xarray as xr
 
-        data = {name: ("time", values, {"units": self.units[name]}) for name, values in self.signals.items()}
+        from ._netcdf import cf_conventions
+
+        data = {name: ("time", values, {"units": self.units[name], "long_name": name.replace("_", " ")})
+                for name, values in self.signals.items()}
         attrs = {k: (json.dumps(v) if isinstance(v, (dict, list, tuple)) else v) for k, v in self.attrs.items()}
         attrs["parameters"] = json.dumps(to_dict(self.parameters))
         attrs["parameter_sources"] = json.dumps(dict(self.parameters.sources))
         attrs["parameter_set"] = self.parameters.name
         attrs["parameter_hash"] = parameter_hash(self.parameters)
-        return xr.Dataset(data, coords={"time": ("time", self.time, {"units": "s"})}, attrs=attrs)
+        time = {"units": "s", "long_name": "time from the start of the analysed window"}
+        return cf_conventions(xr.Dataset(data, coords={"time": ("time", self.time, time)}, attrs=attrs),
+                              title=f"damperlab simulation of {self.parameters.name}")
 
     def save(self, path: str | Path) -> Path:
         """Write the result to a netCDF-4 file (written to a temporary name, then renamed)."""
@@ -98,6 +151,8 @@ class SimulationResult:
         with xr.open_dataset(path, engine="h5netcdf") as ds:
             ds.load()
             attrs = dict(ds.attrs)
+            attrs.pop("Conventions", None)
+            attrs.pop("title", None)
             params = parameters_from_dict(json.loads(attrs.pop("parameters")), origin=f"file {path.name}",
                                           name=attrs.pop("parameter_set", None))
             if "parameter_sources" in attrs:
@@ -105,6 +160,10 @@ class SimulationResult:
             signals = {name: ds[name].values for name in ds.data_vars}
             units = {name: ds[name].attrs.get("units", "") for name in ds.data_vars}
             return cls(ds["time"].values, signals, units, params, _decode(attrs))
+
+
+def _short(value: Any) -> str:
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
 
 
 def _decode(attrs: Mapping[str, Any]) -> dict[str, Any]:

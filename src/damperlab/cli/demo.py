@@ -53,7 +53,7 @@ def _announce(title: str) -> float:
 
 
 def run(args) -> int:
-    from ..plotting.simulation import plot_tracking
+    from ..plotting.simulation import TRACKING_FREQUENCIES, plot_tracking
     from . import main
 
     out = output_dir(args.out)
@@ -64,7 +64,7 @@ def run(args) -> int:
     start = _announce("simulation of the paper's 0-30 Hz random test (10 s at 2 kHz)")
     sim_dir = output_dir(out / "simulate")
     sim = run_simulation(params, RandomDrive.from_test(params.test), sim_dir, check_accuracy=True)
-    response = tracking_response(sim["result"])
+    response = tracking_response(sim["result"], TRACKING_FREQUENCIES)
     plot_tracking(response, sim_dir / "tracking.png")
     write_json(sim_dir / "tracking.json", {k: v.tolist() for k, v in response.items()})
     s = sim["summary"]

@@ -74,16 +74,18 @@ def run(args: argparse.Namespace) -> int:
                                  iterations=args.iterations)
     summary = result.to_dict()
     write_json(out / "optimize.json", summary)
-    best = problem.design(result.best["x"])
+    best = result.best_parameters()
     save_parameters(best, out / "optimised.toml")
     psd_before_after(simulate(params, problem.drive), simulate(best, problem.drive), problem.bands, out / "psd.png")
     pareto(summary, out / "pareto.png")
     convergence(summary, out / "convergence.png")
-    save_figure(fv_curve(fv_from_model(best, problem.programme), problem.target), out / "fv_optimised.png", dpi=110)
-    gain = ", ".join(f"{b[0]:.0f}-{b[1]:.0f} Hz {g:+.2f} dB" for b, g in zip(problem.bands, summary["improvement_dB"]))
-    print(f"optimised design: {gain} (positive = less vibration); F-v margin {summary['fv_margin_optimised']:.2f} "
-          f"({'inside' if summary['inside_band'] else 'OUTSIDE'} the band); {summary['evaluations']} designs "
-          f"in {summary['wall_time_s']:.0f} s -> {out}")
+    fv_curve(fv_from_model(best, problem.programme), problem.target).savefig(out / "fv_optimised.png", dpi=110)
+    change = ", ".join(f"{b[0]:.0f}-{b[1]:.0f} Hz {c:+.2f} dB" for b, c in zip(problem.bands, summary["change_dB"]))
+    print(f"optimised design {best.name!r}: band rms change {change} (negative = less vibration); F-v margin "
+          f"{summary['fv_margin_optimised']:.2f} ({'inside' if summary['inside_band'] else 'OUTSIDE'} the band); "
+          f"{summary['evaluations']} designs in {summary['wall_time_s']:.0f} s -> {out}")
     for name, f in summary["factors"].items():
         print(f"  {name}: {f['nominal']:.4g} -> {f['optimised']:.4g} [{f['unit']}]")
+    for note in summary["notes"]:
+        print(f"  note: {note}")
     return 0

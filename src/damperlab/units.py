@@ -17,12 +17,26 @@ UNITS: dict[str, dict[str, float]] = {
     "pressure": {"Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "bar": 1e5, "mbar": 1e2, "psi": 6894.757293168361},
     "flow": {"m^3/s": 1.0, "m3/s": 1.0, "l/min": 1e-3 / 60.0, "L/min": 1e-3 / 60.0, "lpm": 1e-3 / 60.0,
              "l/s": 1e-3, "L/s": 1e-3, "cm^3/s": 1e-6, "cm3/s": 1e-6},
-    "length": {"m": 1.0, "mm": 1e-3, "cm": 1e-2, "um": 1e-6, "in": 0.0254},
+    "length": {"m": 1.0, "mm": 1e-3, "cm": 1e-2, "um": 1e-6, "µm": 1e-6, "μm": 1e-6, "in": 0.0254,
+               "inch": 0.0254},
     "velocity": {"m/s": 1.0, "mm/s": 1e-3, "in/s": 0.0254},
-    "acceleration": {"m/s^2": 1.0, "m/s2": 1.0, "m/s²": 1.0, "m/s**2": 1.0, "g": G0, "mm/s^2": 1e-3},
+    "acceleration": {"m/s^2": 1.0, "m/s2": 1.0, "m/s²": 1.0, "m/s**2": 1.0, "m·s⁻²": 1.0, "m*s^-2": 1.0,
+                     "g": G0, "g0": G0, "gn": G0, "mm/s^2": 1e-3, "mm/s²": 1e-3, "in/s^2": 0.0254, "in/s²": 0.0254},
     "force": {"N": 1.0, "kN": 1e3, "lbf": 4.4482216152605},
-    "time": {"s": 1.0, "ms": 1e-3},
+    "time": {"s": 1.0, "sec": 1.0, "ms": 1e-3},
 }
+TEMPERATURE_SPELLINGS = ("K", "degC", "°C", "ºC", "C", "celsius", "degF", "°F", "ºF")  # converted with an offset
+
+
+def unit_kind(unit: str) -> str | None:
+    """The quantity kind of a unit string (``"length"``, ``"temperature"``, ...), or None if unknown.
+
+    Used to tell a row of units from a row of names and to infer which channel a column is.
+    """
+    key = str(unit).replace(" ", "")
+    if key in TEMPERATURE_SPELLINGS:
+        return "temperature"
+    return next((kind for kind, table in UNITS.items() if key in table), None)
 
 
 def factor(kind: str, unit: str, where: str) -> float:

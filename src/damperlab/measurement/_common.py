@@ -23,8 +23,9 @@ TIME_TOLERANCE = 0.01  # largest accepted deviation of a time step from the medi
 ZERO_CELSIUS = 273.15  # [K]
 TEMPERATURE_UNITS: dict[str, tuple[float, float]] = {  # unit → (scale, offset): T [K] = scale·value + offset
     "K": (1.0, 0.0), "degC": (1.0, ZERO_CELSIUS), "°C": (1.0, ZERO_CELSIUS), "C": (1.0, ZERO_CELSIUS),
-    "celsius": (1.0, ZERO_CELSIUS),
+    "ºC": (1.0, ZERO_CELSIUS), "celsius": (1.0, ZERO_CELSIUS),
     "degF": (5 / 9, ZERO_CELSIUS - 32 * 5 / 9), "°F": (5 / 9, ZERO_CELSIUS - 32 * 5 / 9),
+    "ºF": (5 / 9, ZERO_CELSIUS - 32 * 5 / 9),
 }
 
 

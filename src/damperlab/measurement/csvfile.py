@@ -1,17 +1,28 @@
-"""Delimited text files (``.csv``, ``.txt``): one header row of names with units, numbers below.
+"""Delimited text files (``.csv``, ``.txt``) as labs and spreadsheet programs write them.
 
 Layout::
 
-    # synthetic: true          (optional "# key: value" lines before the header → metadata)
-    time [s], rod_acceleration [g], tube_displacement [mm]
-    0.0000, 0.013, -0.21
+    # synthetic: true                 (optional lines: "# key: value", or a header block
+    Sample rate;2000 Hz                of "key<delimiter>value" / "key: value" lines)
+    time [s];displacement [mm];acceleration [g]
+    0,0000;-0,21;0,013                (numbers; decimal point or comma)
     ...
 
-The unit follows the name in square brackets or parentheses (``Name [unit]`` or
-``Name (unit)``). The delimiter is taken from the header: tab, else semicolon, else comma. A
-``time`` column gives the sample rate (it must be regular, see
-:data:`~damperlab.measurement._common.TIME_TOLERANCE`); without one, the rate comes from a
-``# sample_rate: 2000`` line [Hz].
+- **Delimiter and decimal separator** are detected from the data rows: tab, semicolon or
+  comma, with a decimal point or (for tab and semicolon) a decimal comma — the default
+  export of Excel and many DAQ programs in Poland, Germany or France. ``delimiter=`` and
+  ``decimal=`` force them.
+- **Header**: the column-name row is the last non-numeric line before the numbers; lines
+  above it (a header block) and ``#`` lines are read as ``key: value`` metadata. A second
+  row holding only units (``s;mm;g``) under the names is recognised.
+- **Units** follow the name in brackets or parentheses (``time [s]``, ``displacement (mm)``)
+  or after a spaced slash (``Weg / mm``); see :data:`damperlab.units.UNITS` for the accepted
+  spellings. ``units=`` supplies or overrides them.
+- **Rate**: a ``time`` column, or else the first column in a time unit (``Zeit [s]``; regular, see
+  :data:`~damperlab.measurement._common.TIME_TOLERANCE`), else a ``sample_rate`` (or
+  ``sampling rate``, ``fs``) field [Hz; ``kHz`` accepted].
+
+UTF-8 (with or without BOM), UTF-16 with BOM and Windows-1252 text are read; CRLF is fine.
 """
 
 from __future__ import annotations
@@ -21,13 +32,20 @@ import re
 import numpy as np
 
 from ..errors import InputError
+from ..units import unit_kind
 from ._common import RawRecord, assemble, require_file
 from .types import Measurement
 
-_HEADER_FIELD = re.compile(r"^(?P<name>[^\[\(]*?)\s*(?:[\[\(]\s*(?P<unit>[^\]\)]*?)\s*[\]\)])?$")
+DELIMITERS = {"\t": "tab", ";": "semicolon", ",": "comma"}
+DELIMITER_NAMES = {"tab": "\t", "\\t": "\t", "semicolon": ";", "comma": ",", ";": ";", ",": ",", "\t": "\t"}
+DECIMALS = (".", ",")
+RATE_KEYS = ("sample_rate", "sampling_rate", "samplerate", "sampling_frequency", "sample_frequency", "fs",
+             "abtastrate", "frequence_d_echantillonnage", "czestotliwosc_probkowania")
+SAMPLE_LINES = 50  # data lines from the end used to detect the layout
+_UNIT_AT_END = re.compile(r"^(?P<name>.*?)\s*(?:\[(?P<b>[^\[\]]*)\]|\((?P<p>[^()]*)\)|\s/\s*(?P<s>[^/\s][^\s]*))$")
 
 
-def read_csv(path, *, channels=None, units=None, rate=None) -> Measurement:
+def read_csv(path, *, channels=None, units=None, rate=None, delimiter=None, decimal=None) -> Measurement:
     """Read a delimited text file with a ``name [unit]`` header into a Measurement.
 
     Parameters
@@ -41,73 +59,206 @@ def read_csv(path, *, channels=None, units=None, rate=None) -> Measurement:
         ``{canonical name: unit}`` for columns whose header has no unit (or to override it).
     rate : float, optional
         Resample to this rate [Hz].
+    delimiter : {",", ";", "\\t", "tab", "semicolon", "comma"}, optional
+        Column delimiter (default: detected).
+    decimal : {".", ","}, optional
+        Decimal separator (default: detected).
 
     Returns
     -------
     Measurement
+        ``metadata["csv_layout"]`` says which delimiter and decimal separator were used.
     """
-    return assemble(path, parse_csv(path), file_format="csv", channels=channels, units=units, rate=rate)
+    raw = parse_csv(path, delimiter=delimiter, decimal=decimal)
+    return assemble(path, raw, file_format="csv", channels=channels, units=units, rate=rate)
 
 
-def parse_csv(path) -> RawRecord:
-    """The columns, units and ``# key: value`` metadata of a delimited text file."""
+def parse_csv(path, *, delimiter=None, decimal=None) -> RawRecord:
+    """The columns, units and header metadata of a delimited text file (see the module)."""
     path = require_file(path)
-    try:
-        lines = path.read_text(encoding="utf-8-sig").splitlines()
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: unreadable: not a UTF-8 text file") from None
-    metadata, header_index = _leading_comments(lines)
-    if header_index is None:
+    delimiter, decimal = _forced(path, delimiter, decimal)
+    lines = [line.rstrip() for line in decode_text(path).splitlines()]
+    content = [i for i, line in enumerate(lines) if line.strip() and not line.lstrip().startswith("#")]
+    if not content:
         raise InputError(f"{path}: empty file (no header row)")
-    header = lines[header_index]
-    delimiter = "\t" if "\t" in header else ";" if ";" in header else ","
-    names, units = _parse_header(header, delimiter, path)
-    body = lines[header_index + 1:]
-    if not any(line.strip() and not line.lstrip().startswith("#") for line in body):
+    layout = _detect(lines, content, delimiter, decimal, path)
+    delimiter, decimal, n_fields, start = layout
+    if start is None:
         raise InputError(f"{path}: no data rows below the header")
-    try:
-        table = np.loadtxt(body, delimiter=delimiter, comments="#", ndmin=2)
-    except ValueError as exc:
-        raise InputError(f"{path}: unreadable data below the header (row 0 is the first line after it): "
-                         f"{exc}") from None
-    if table.shape[1] != len(names):
-        raise InputError(f"{path}: the header has {len(names)} columns but the data {table.shape[1]}")
+    before = [i for i in content if i < start]
+    if not before:
+        raise InputError(f"{path}: no header row above the data (line {start + 1}); "
+                         "write a row of names such as 'time [s]'")
+    names, units, header_at = _header(lines, before, delimiter, n_fields, path)
+    metadata = _header_block(lines[:header_at], delimiter)
+    table = _table(lines, start, delimiter, decimal, n_fields, path)
     sample_rate = metadata.pop("sample_rate", None)
+    if not any(name.lower() == "time" for name in names):
+        timed = next((k for k, unit in enumerate(units) if unit_kind(unit) == "time"), None)
+        if timed is not None:  # e.g. "Zeit [s]", "t (ms)": the first column in a time unit is the time vector
+            metadata["time_column"] = names[timed]
+            names[timed] = "time"
+    metadata["csv_layout"] = f"{DELIMITERS[delimiter]} delimiter, decimal {'comma' if decimal == ',' else 'point'}"
     return RawRecord(dict(zip(names, table.T)), dict(zip(names, units)),
-                     None if sample_rate is None else _number(sample_rate, "sample_rate", path), metadata)
+                     None if sample_rate is None else _rate(sample_rate, path), metadata)
 
 
-def _leading_comments(lines):
-    """``# key: value`` lines before the header as a dict, and the index of the header line."""
-    metadata = {}
-    for index, line in enumerate(lines):
-        stripped = line.strip()
-        if not stripped:
-            continue
-        if not stripped.startswith("#"):
-            return metadata, index
-        key, sep, value = stripped.lstrip("#").partition(":")
-        if sep:
-            metadata[key.strip()] = value.strip()
-    return metadata, None
+def decode_text(path) -> str:
+    """The text of a file: UTF-8 (BOM optional), UTF-16 with BOM, else Windows-1252."""
+    data = path.read_bytes()
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        try:
+            return data.decode("utf-16")
+        except UnicodeDecodeError:
+            raise InputError(f"{path}: unreadable: not a UTF-16 text file despite its byte-order mark") from None
+    if b"\x00" in data:
+        raise InputError(f"{path}: unreadable: not a UTF-8 text file (binary data)")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        pass
+    try:
+        return data.decode("cp1252")
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: unreadable: not a UTF-8 text file (nor Windows-1252)") from None
 
 
-def _parse_header(header, delimiter, path):
+def _forced(path, delimiter, decimal):
+    if delimiter is not None:
+        key = str(delimiter).strip().lower() if str(delimiter) != "\t" else "\t"
+        if key not in DELIMITER_NAMES:
+            raise InputError(f"{path}: CSV delimiter {delimiter!r} not supported (use ',', ';' or tab)")
+        delimiter = DELIMITER_NAMES[key]
+    if decimal is not None:
+        decimal = {"point": ".", "comma": ","}.get(str(decimal).strip().lower(), str(decimal).strip())
+        if decimal not in DECIMALS:
+            raise InputError(f"{path}: CSV decimal separator {decimal!r} not supported (use '.' or ',')")
+    if delimiter is not None and delimiter == decimal:
+        raise InputError(f"{path}: CSV delimiter and decimal separator are both {decimal!r}")
+    return delimiter, decimal
+
+
+def _split(line, delimiter):
+    fields = line.split(delimiter)
+    while len(fields) > 1 and not fields[-1].strip():  # trailing delimiter(s), as many exporters write
+        fields.pop()
+    return [field.strip().strip('"').strip() for field in fields]
+
+
+def _numeric_fields(line, delimiter, decimal):
+    """Number of fields if every field of ``line`` is a number, else 0."""
+    fields = _split(line, delimiter)
+    try:
+        for field in fields:
+            float(field.replace(decimal, ".") if decimal == "," else field)
+    except ValueError:
+        return 0
+    return len(fields)
+
+
+def _detect(lines, content, delimiter, decimal, path):
+    """(delimiter, decimal, number of columns, index of the first data line or None)."""
+    sample = content[-SAMPLE_LINES:]
+    best = None
+    for d in ([delimiter] if delimiter else list(DELIMITERS)):
+        for c in ([decimal] if decimal else list(DECIMALS)):
+            if c == d:
+                continue
+            counts = [_numeric_fields(lines[i], d, c) for i in sample]
+            parsed = [n for n in counts if n]
+            if not parsed:
+                continue
+            n = max(set(parsed), key=parsed.count)
+            start = next((i for i in content if _numeric_fields(lines[i], d, c) == n), None)
+            header = [i for i in content if start is not None and i < start]
+            header_fits = bool(header) and len(_split(lines[header[-1]], d)) == n
+            score = (parsed.count(n), header_fits, n, c == ".")
+            if best is None or score > best[0]:
+                best = (score, d, c, n, start)
+    if best is None:
+        d = delimiter or next((d for d in DELIMITERS if d in lines[content[0]]), ",")
+        return d, decimal or ".", len(_split(lines[content[0]], d)), None
+    return best[1], best[2], best[3], best[4]
+
+
+def _header(lines, before, delimiter, n_fields, path):
+    """Names and units of the columns, and the index of the names row."""
+    header_at = before[-1]
+    fields = _split(lines[header_at], delimiter)
+    unit_row = None
+    if len(before) >= 2 and len(fields) == n_fields and all(not f or unit_kind(_unbracket(f)) for f in fields):
+        names_fields = _split(lines[before[-2]], delimiter)
+        if len(names_fields) == n_fields:
+            unit_row, header_at, fields = fields, before[-2], names_fields
+    if len(fields) != n_fields:
+        raise InputError(f"{path}: the header (line {header_at + 1}) has {len(fields)} columns but the data "
+                         f"{n_fields}")
     names, units = [], []
-    for field in header.split(delimiter):
-        match = _HEADER_FIELD.match(field.strip().strip('"').strip())
-        if match is None or not match["name"]:
-            raise InputError(f"{path}: cannot read header field {field.strip()!r}; write it as 'name [unit]'")
-        names.append(match["name"])
-        units.append(match["unit"] or "")
+    for k, field in enumerate(fields):
+        match = _UNIT_AT_END.match(field)
+        name, unit = (field, "") if match is None else (match["name"], match["b"] or match["p"] or match["s"] or "")
+        if match is not None and match["s"] and not unit_kind(unit):
+            name, unit = field, ""  # "a / b" that is not a unit: part of the name
+        if unit_row is not None and unit_row[k]:
+            unit = _unbracket(unit_row[k])
+        if not name:
+            raise InputError(f"{path}: cannot read header field {field!r} (column {k + 1}); "
+                             "write it as 'name [unit]'")
+        names.append(name)
+        units.append(unit.strip())
     duplicates = sorted({name for name in names if names.count(name) > 1})
     if duplicates:
         raise InputError(f"{path}: duplicate column name(s) in the header: {', '.join(duplicates)}")
-    return names, units
+    return names, units, header_at
 
 
-def _number(value, key, path):
+def _unbracket(text):
+    return text.strip().strip("[]()").strip()
+
+
+def _header_block(lines, delimiter):
+    """``key: value``, ``key=value`` and ``key<delimiter>value`` lines above the names as metadata."""
+    metadata = {}
+    for line in lines:
+        stripped = line.strip().lstrip("#").strip()
+        if not stripped:
+            continue
+        for sep in (":", "=", delimiter, "\t"):
+            key, found, value = stripped.partition(sep)
+            if found and key.strip():
+                break
+        else:
+            continue
+        key = key.strip().strip('"').strip()
+        value = value.strip().strip(delimiter).strip().strip('"').strip()
+        normal = re.sub(r"[\s\-]+", "_", key.lower())
+        metadata["sample_rate" if normal in RATE_KEYS else key] = value
+    return metadata
+
+
+def _table(lines, start, delimiter, decimal, n_fields, path):
+    body = [line.rstrip(delimiter + " ") for line in lines[start:] if line.strip() and not line.lstrip().startswith("#")]
+    if decimal == ",":
+        body = [line.replace(",", ".") for line in body]
     try:
-        return float(value)
+        table = np.loadtxt(body, delimiter=delimiter, ndmin=2, quotechar='"')
     except ValueError:
-        raise InputError(f"{path}: {key} {value!r} is not a number") from None
+        bad = next(((i, line) for i, line in enumerate(lines[start:], start)
+                    if line.strip() and not line.lstrip().startswith("#")
+                    and _numeric_fields(line, delimiter, decimal) != n_fields), None)
+        where = f"line {bad[0] + 1}: {bad[1][:60]!r}" if bad else "a row"
+        raise InputError(f"{path}: unreadable data below the header at {where} (expected {n_fields} numbers "
+                         f"separated by {DELIMITERS[delimiter]}, decimal {decimal!r})") from None
+    return table
+
+
+def _rate(value, path):
+    """A stated sample rate [Hz] from text such as ``2000``, ``2000,0 Hz`` or ``2 kHz``."""
+    match = re.fullmatch(r"\s*([-+0-9.,eE]+)\s*(k?Hz)?\s*", str(value), flags=re.IGNORECASE)
+    try:
+        number = float(match[1].replace(",", ".")) if match else float("nan")
+    except ValueError:
+        number = float("nan")
+    if not (np.isfinite(number) and number > 0):
+        raise InputError(f"{path}: sample_rate {value!r} is not a positive number [Hz]")
+    return number * (1e3 if match[2] and match[2].lower() == "khz" else 1.0)

@@ -9,19 +9,24 @@ from ._common import require_file
 from .csvfile import read_csv
 from .dyno import TIMESTAMP, read_dyno_csv
 from .hdf5 import read_hdf5, read_netcdf
+from .lvm import read_lvm
 from .matlab import read_mat
+from .mdf4 import read_mdf4
 from .rpc3 import read_rpc3
 from .tdms import read_tdms
+from .uff58 import read_uff58
 from .types import Measurement
 
 READERS = {"csv": read_csv, "mat": read_mat, "hdf5": read_hdf5, "netcdf": read_netcdf, "tdms": read_tdms,
-           "rpc3": read_rpc3}
+           "rpc3": read_rpc3, "lvm": read_lvm, "mdf4": read_mdf4, "uff58": read_uff58}
 EXTENSIONS = {".csv": "csv", ".txt": "csv", ".mat": "mat", ".h5": "hdf5", ".hdf5": "hdf5", ".nc": "netcdf",
-              ".tdms": "tdms", ".rsp": "rpc3", ".drv": "rpc3", ".tim": "rpc3", ".rpc": "rpc3"}
+              ".tdms": "tdms", ".rsp": "rpc3", ".drv": "rpc3", ".tim": "rpc3", ".rpc": "rpc3",
+              ".lvm": "lvm", ".mf4": "mdf4", ".mdf": "mdf4", ".uff": "uff58", ".unv": "uff58"}
 FORMATS = (*READERS, "dyno")
 
 
-def read_measurement(path, *, channels=None, units=None, rate=None, format=None) -> Measurement:
+def read_measurement(path, *, channels=None, units=None, rate=None, format=None, csv_delimiter=None,
+                     csv_decimal=None) -> Measurement:
     """Read a measurement file of any supported format into a Measurement (SI units).
 
     Parameters
@@ -38,10 +43,14 @@ def read_measurement(path, *, channels=None, units=None, rate=None, format=None)
     rate : float, optional
         Resample to this rate [Hz] (anti-aliased, :meth:`Measurement.resample`).
     format : str, optional
-        One of ``csv``, ``mat``, ``hdf5``, ``netcdf``, ``tdms``, ``rpc3``, ``dyno``; default from
-        the extension (``.csv``/``.txt``, ``.mat``, ``.h5``/``.hdf5``, ``.nc``, ``.tdms``,
-        ``.rsp``/``.drv``/``.tim``/``.rpc``). A ``.csv`` whose header starts with ``Timestamp``
-        is read as a dyno file.
+        One of ``csv``, ``mat``, ``hdf5``, ``netcdf``, ``tdms``, ``rpc3``, ``lvm``, ``mdf4``,
+        ``uff58``, ``dyno``; default from the extension (``.csv``/``.txt``, ``.mat``,
+        ``.h5``/``.hdf5``, ``.nc``, ``.tdms``, ``.rsp``/``.drv``/``.tim``/``.rpc``, ``.lvm``,
+        ``.mf4``/``.mdf``, ``.uff``/``.unv``). A ``.csv`` whose header starts with
+        ``Timestamp`` is read as a dyno file.
+    csv_delimiter, csv_decimal : str, optional
+        Force the CSV delimiter (``,``, ``;``, tab) and decimal separator (``.``, ``,``)
+        instead of detecting them (see :func:`damperlab.measurement.read_csv`); CSV only.
 
     Returns
     -------
@@ -61,6 +70,12 @@ def read_measurement(path, *, channels=None, units=None, rate=None, format=None)
         return read_dyno_csv(path, rate=rate)
     if file_format not in READERS:
         raise InputError(f"{path}: unknown format {file_format!r} (known: {', '.join(FORMATS)})")
+    if file_format == "csv":
+        return read_csv(path, channels=channels, units=units, rate=rate, delimiter=csv_delimiter,
+                        decimal=csv_decimal)
+    if csv_delimiter is not None or csv_decimal is not None:
+        raise InputError(f"{path}: a CSV delimiter or decimal separator was given, but this is a "
+                         f"{file_format} file")
     return READERS[file_format](path, channels=channels, units=units, rate=rate)
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import ast
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -17,7 +18,24 @@ def add_parameter_options(parser: argparse.ArgumentParser) -> None:
     """``--params FILE`` and repeatable ``--set path=value``."""
     parser.add_argument("--params", metavar="FILE", help="TOML parameter file laid over the paper's set")
     parser.add_argument("--set", metavar="PATH=VALUE", action="append", default=[],
-                        help="change one parameter, e.g. --set damper.topmount.stiffness=2e5 (repeatable)")
+                        help="change one parameter, e.g. --set damper.topmount.stiffness=2e5 or "
+                             "--set 'damper.geometry.gas_pressure=8 bar' (repeatable)")
+
+
+_QUANTITY = re.compile(r"([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([^\d\s.+-].*)")
+
+
+def set_value(path: str, text: str):
+    """The value of ``--set PATH=TEXT``: a number with a unit (``8 bar`` → ``{"value": 8.0, "unit": "bar"}``),
+    a Python literal (number, list, quoted string), or else the text itself (always for ``name``)."""
+    if path == "name":
+        return text[1:-1] if len(text) > 1 and text[0] == text[-1] and text[0] in "'\"" else text
+    try:
+        return ast.literal_eval(text)
+    except (ValueError, SyntaxError, TypeError, MemoryError, RecursionError):
+        pass
+    match = _QUANTITY.fullmatch(text)
+    return {"value": float(match[1]), "unit": match[2].strip()} if match else text
 
 
 def parameters_from_args(args: argparse.Namespace) -> Parameters:
@@ -28,11 +46,7 @@ def parameters_from_args(args: argparse.Namespace) -> Parameters:
         if "=" not in item:
             raise InputError(f"--set {item!r}: expected PATH=VALUE, e.g. damper.topmount.stiffness=2e5")
         path, text = item.split("=", 1)
-        try:
-            value = ast.literal_eval(text.strip())
-        except (ValueError, SyntaxError):
-            value = text.strip()
-        updates[path.strip()] = value
+        updates[path.strip()] = set_value(path.strip(), text.strip())
     return replace(params, updates, source="command line --set") if updates else params
 
 

@@ -3,8 +3,10 @@
 A parameter file may be partial: it is laid over the default set (the paper's), and every
 value it sets is marked with the file as its source. Values may be written plainly
 (``stiffness = 1.9e5``) or with their source (``stiffness = { value = 1.9e5, source = "…" }``).
-Valve sections may give ``pressure_unit`` / ``flow_unit`` (``bar``, ``l/min``, …) or a
-``csv`` file of two columns; they are converted to SI here.
+Any value may carry a unit (``gas_pressure = { value = 5, unit = "bar" }``), converted to the
+field's SI unit or refused (:mod:`damperlab.parameters.quantities`). Valve sections may give
+``pressure_unit`` / ``flow_unit`` (``bar``, ``l/min``, …) for their values or a ``csv`` file
+of two columns; they are converted to SI here. A unit that would convert nothing is refused.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import math
 import tomllib
 import types
 import typing
+import unicodedata
 from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
@@ -25,11 +28,15 @@ from typing import Any, Mapping
 from .. import units
 from .._files import write_text
 from ..errors import InputError, ParameterError
-from .schema import Damper, ParametricValve, Parameters, ValveTable, Valves
+from .quantities import as_float, to_si
+from .schema import (MAX_NAME_LENGTH, MAX_SOURCE_LENGTH, Damper, ParametricValve, Parameters, ValveTable, Valves,
+                     check_text)
 
 DEFAULT_SET = "czop_wszolek"
 _VALVE_KINDS = {"table": ValveTable, "parametric": ParametricValve}
 _VALVE_EDGE_KEYS = {"pressure_unit", "flow_unit", "csv"}
+_WRAPPER_KEYS = {"value", "source", "unit"}
+MAX_FILE_BYTES = 16 * 2 ** 20  # a parameter file with five 10,000-point valve tables is ~2 MB
 
 
 # --------------------------------------------------------------------------- schema walking
@@ -136,30 +143,63 @@ def _build_valve(data: Mapping[str, Any], path: str, origin: str) -> Any:
     if not isinstance(data, Mapping):
         raise ParameterError(f"{origin}: {path[:-1]}: expected a table, got {data!r}")
     kind = data.get("kind", "table")
-    if kind not in _VALVE_KINDS:
+    if not isinstance(kind, str) or kind not in _VALVE_KINDS:
         raise ParameterError(f"{origin}: {path}kind = {kind!r}: expected one of {sorted(_VALVE_KINDS)}")
     return _build(_VALVE_KINDS[kind], data, path, origin)
 
 
-def _convert_valve_units(section: dict[str, Any], path: str, origin: str, base_dir: Path | None) -> None:
-    """Turn edge-only keys of a valve section (units, csv file) into SI tables, in place."""
+def _convert_valve_units(section: dict[str, Any], path: str, origin: str, base_dir: Path | None,
+                         with_unit: set[str]) -> None:
+    """Turn edge-only keys of a valve section (units, csv file) into SI values, in place.
+
+    ``pressure_unit`` applies to the section's pressures (and per-pascal gradients), ``flow_unit``
+    to its flows; a unit that applies to no value given, or to a value with a unit of its own,
+    is refused, and so are units beside a ``csv`` file (its header states them).
+    """
+    where = f"{origin}: {path}"
+    given = {key: section.pop(key) for key in ("pressure_unit", "flow_unit") if key in section}
     if "csv" in section:
-        csv_path = Path(section.pop("csv"))
+        csv_file = section.pop("csv")
+        if given:
+            raise ParameterError(f"{where}csv: the CSV header states the units; remove {' and '.join(given)}")
+        if "delta_p" in section or "flow" in section:
+            raise ParameterError(f"{where}csv: give either a csv file or delta_p and flow, not both")
+        if not isinstance(csv_file, str) or not csv_file.strip():
+            raise ParameterError(f"{where}csv: expected a file name, got {csv_file!r:.60}")
+        csv_path = Path(csv_file)
         if base_dir is not None and not csv_path.is_absolute():
             csv_path = base_dir / csv_path
         dp, q = read_valve_csv(csv_path)
         section["delta_p"], section["flow"] = dp, q
-    p_unit = section.pop("pressure_unit", "Pa")
-    q_unit = section.pop("flow_unit", "m^3/s")
-    where = f"{origin}: {path}"
-    fp = units.factor("pressure", p_unit, where + "pressure_unit")
-    fq = units.factor("flow", q_unit, where + "flow_unit")
-    for key, fac in (("delta_p", fp), ("flow", fq)):
-        if key in section:
-            values = section[key]
-            if not isinstance(values, list) or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
-                raise ParameterError(f"{where}{key}: expected a list of numbers, got {values!r}")
-            section[key] = [float(v) * fac for v in values]
+    kind = section.get("kind", "table")
+    cls = _VALVE_KINDS.get(kind) if isinstance(kind, str) else None
+    if not given or cls is None:
+        return  # nothing to convert (a bad kind is reported by _build_valve)
+    factors = {key: units.factor("pressure" if key == "pressure_unit" else "flow", unit, where + key)
+               for key, unit in given.items()}
+    used = dict.fromkeys(given, 0)
+    for f in dataclasses.fields(cls):
+        si = f.metadata.get("unit", f.metadata.get("unit_array"))
+        key, power = {"Pa": ("pressure_unit", 1), "m^2/Pa": ("pressure_unit", -1), "m^3/s": ("flow_unit", 1)}.get(
+            si, (None, 0))
+        if key not in given or f.name not in section:
+            continue
+        if path + f.name in with_unit:
+            raise ParameterError(f"{where}{f.name} has a unit of its own; remove it or {key}")
+        fac = factors[key] ** power
+        value = section[f.name]
+        if isinstance(value, list):
+            section[f.name] = [as_float(v, f"{where}{f.name}[{i}]", si) * fac for i, v in enumerate(value)]
+        else:
+            section[f.name] = as_float(value, where + f.name, si) * fac
+        used[key] += 1
+    for key, count in used.items():
+        if not count:
+            names = [f.name for f in dataclasses.fields(cls)
+                     if f.metadata.get("unit", f.metadata.get("unit_array")) in
+                     (("Pa", "m^2/Pa") if key == "pressure_unit" else ("m^3/s",))]
+            raise ParameterError(f"{where}{key} = {given[key]!r:.40} applies to no value given here (a {kind} valve's "
+                                 f"{key.split('_')[0]} values: {', '.join(names) or 'none'})")
 
 
 def read_valve_csv(path: str | Path) -> tuple[list[float], list[float]]:
@@ -204,19 +244,51 @@ def read_valve_csv(path: str | Path) -> tuple[list[float], list[float]]:
     return columns[0], columns[1]
 
 
-def _strip_sources(data: Any, path: str, sources: dict[str, str], origin: str, base_dir: Path | None) -> Any:
-    """Remove ``{value, source}`` wrappers, record sources, convert valve units."""
+def _strip_sources(data: Any, path: str, sources: dict[str, str], origin: str, base_dir: Path | None,
+                   with_unit: set[str] | None = None) -> Any:
+    """Remove ``{value, source, unit}`` wrappers, record sources, convert units to SI."""
+    with_unit = set() if with_unit is None else with_unit
     if isinstance(data, Mapping):
-        if set(data) <= {"value", "source", "unit"} and "value" in data:
-            sources[path] = str(data.get("source", origin))
-            return data["value"]
-        out = {k: _strip_sources(v, f"{path}.{k}" if path else k, sources, origin, base_dir) for k, v in data.items()}
+        if path and "value" in data and set(data) <= _WRAPPER_KEYS:
+            source = origin
+            if "source" in data:
+                source = check_text(f"{origin}: {path}: source", data["source"], MAX_SOURCE_LENGTH)
+            value = data["value"]
+            if isinstance(value, Mapping):
+                if "unit" in data:
+                    raise ParameterError(f"{origin}: {path}: a unit belongs to a value, not to a table")
+                return _strip_sources(value, path, sources, source, base_dir, with_unit)
+            if "unit" in data:
+                value = _with_unit(value, data["unit"], path, origin)
+                with_unit.add(path)
+            sources[path] = source
+            return value
+        out = {k: _strip_sources(v, f"{path}.{k}" if path else k, sources, origin, base_dir, with_unit)
+               for k, v in data.items()}
         if path.startswith("damper.valves.") and path.count(".") == 2:
-            _convert_valve_units(out, path + ".", origin, base_dir)
+            _convert_valve_units(out, path + ".", origin, base_dir, with_unit)
         return out
     if path:
         sources[path] = origin
     return data
+
+
+def _with_unit(value: Any, unit: Any, path: str, origin: str) -> Any:
+    """``value`` in ``unit`` converted to the SI unit of the field at ``path``."""
+    try:
+        si_unit = field_info(path)["unit"]
+    except ParameterError as exc:
+        raise ParameterError(f"{origin}: {exc}") from None
+    if not si_unit:
+        raise ParameterError(f"{origin}: {path} has no unit; give it without one (got unit {unit!r:.40})")
+    return to_si(value, unit, si_unit, f"{origin}: {path}")
+
+
+def _one_line(text: str, limit: int = MAX_SOURCE_LENGTH // 2) -> str:
+    """``text`` (e.g. a file name) with control characters escaped, cut to ``limit`` characters."""
+    out = "".join(c if unicodedata.category(c) not in ("Cc", "Cs", "Zl", "Zp") else f"\\x{ord(c):02x}"
+                  for c in text)
+    return (out[:limit] if out.strip() else "unnamed")
 
 
 def _merge(base: dict[str, Any], update: Mapping[str, Any], path: str, origin: str) -> dict[str, Any]:
@@ -253,8 +325,10 @@ def parameters_from_dict(data: Mapping[str, Any], *, base: Parameters | None = N
     name : str, optional
         Name of the resulting set (``data["name"]`` or the base's name otherwise).
     """
+    if not isinstance(data, Mapping):
+        raise ParameterError(f"{origin}: expected a table of parameters, got {type(data).__name__}")
     data = dict(data)
-    set_name = data.pop("name", None) or name
+    set_name = check_text(f"{origin}: name", data.pop("name"), MAX_NAME_LENGTH) if "name" in data else name
     sources: dict[str, str] = {}
     plain = _strip_sources(data, "", sources, origin, base_dir)
     if base is None:
@@ -284,14 +358,29 @@ def load_parameters(path: str | Path) -> Parameters:
     """
     path = Path(path)
     try:
-        text = path.read_text()
+        if not path.is_file():
+            raise InputError(f"{path}: no such parameter file" if not path.exists() else f"{path}: not a regular file")
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise InputError(f"{path}: {size} bytes; a parameter file may hold at most {MAX_FILE_BYTES} bytes")
+        raw = path.read_bytes()
     except OSError as exc:
         raise InputError(f"{path}: cannot read parameter file ({exc.strerror})") from None
     try:
+        text = raw.decode("utf-8").removeprefix("\ufeff")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: not UTF-8 text (byte {exc.start}: {raw[exc.start:exc.start + 1]!r}); "
+                         "save the file as UTF-8") from None
+    try:
         data = tomllib.loads(text)
+    except RecursionError:
+        raise InputError(f"{path}: not valid TOML: tables or arrays nested too deeply") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: not valid TOML: {exc}") from None
-    return parameters_from_dict(data, origin=f"file {path.name}", base_dir=path.parent, name=path.stem)
+    except ValueError:  # Python's limit on the digits of an integer
+        raise InputError(f"{path}: an integer of more than 4300 digits") from None
+    return parameters_from_dict(data, origin=f"file {_one_line(path.name)}", base_dir=path.parent,
+                                name=_one_line(path.stem, MAX_NAME_LENGTH))
 
 
 @functools.lru_cache(maxsize=1)
@@ -319,16 +408,57 @@ def replace(params: Parameters, updates: Mapping[str, Any], *, source: str = "re
     --------
     >>> p = replace(default_parameters(), {"damper.topmount.stiffness": 2.0e5})
     """
+    name = params.name
     nested: dict[str, Any] = {}
-    for path, value in updates.items():
+    known = _known_paths(params)
+    paths = sorted(updates, key=lambda p: str(p))
+    for path in paths:
+        if not isinstance(path, str) or not path:
+            raise ParameterError(f"{source}: a parameter path must be a dotted name, got {path!r:.60}")
+        if path == "name":
+            name = check_text(f"{source}: name", updates[path], MAX_NAME_LENGTH)
+            continue
+        _check_path(path, known, source)
+        overlap = next((p for p in paths if isinstance(p, str) and p.startswith(path + ".")), None)
+        if overlap:
+            raise ParameterError(f"{source}: {path!r} and {overlap!r} both given; give one of them")
+        value = updates[path]
         node = nested
         parts = path.split(".")
         for part in parts[:-1]:
             node = node.setdefault(part, {})
         if dataclasses.is_dataclass(value):
             value = to_dict(value)
-        node[parts[-1]] = {"value": value, "source": source}
-    return parameters_from_dict(nested, base=params, origin=source)
+        if isinstance(value, Mapping) and "value" in value and set(value) <= _WRAPPER_KEYS:
+            node[parts[-1]] = {"source": source, **value}
+        elif isinstance(value, Mapping):
+            node[parts[-1]] = dict(value)  # a table (a whole valve): its leaves are sourced by ``source``
+        else:
+            node[parts[-1]] = {"value": value, "source": source}
+    result = parameters_from_dict(nested, base=params, origin=source) if nested else params
+    return result if name == result.name else dataclasses.replace(result, name=name)
+
+
+def _known_paths(params: Parameters) -> set[str]:
+    """Every dotted path ``replace`` accepts for ``params``: leaves, sections, valve fields and edge keys."""
+    known = {"name"}
+    for leaf in flatten(params):
+        parts = leaf.split(".")
+        known.update(".".join(parts[:i]) for i in range(1, len(parts) + 1))
+    for f in dataclasses.fields(Valves):
+        if f.name != "smoothing_pressure":
+            base = f"damper.valves.{f.name}."
+            known.update(base + key for key in _VALVE_EDGE_KEYS)
+            known.update(base + g.name for cls in _VALVE_KINDS.values() for g in dataclasses.fields(cls))
+    return known
+
+
+def _check_path(path: str, known: set[str], source: str) -> None:
+    if path in known:
+        return
+    hint = difflib.get_close_matches(path, sorted(known), n=1, cutoff=0.6)
+    raise ParameterError(f"{source}: unknown parameter {path!r}"
+                         + (f"; did you mean {hint[0]!r}?" if hint else " (see 'damperlab params show')"))
 
 
 def parameter_hash(params: Parameters) -> str:
@@ -346,8 +476,9 @@ def _format(value: Any) -> str:
         return repr(value)
     if isinstance(value, int):
         return str(value)
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, str):  # TOML basic string: escapes for backslash, quote and control characters
+        return '"' + "".join(f"\\u{ord(c):04x}" if unicodedata.category(c) == "Cc" else
+                             "\\" + c if c in '"\\' else c for c in value) + '"'
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_format(v) for v in value) + "]"
     raise TypeError(f"cannot write {value!r} to TOML")

@@ -1,38 +1,131 @@
 """Typed, frozen, validated parameter sections of the damper, the tester, the fluid and the test.
 
-All values are SI. Each field carries its unit, a one-line meaning and its admissible range
-as dataclass metadata; :mod:`damperlab.parameters.io` uses them for validation messages,
-TOML comments, reports and plots. Sources of values belong to a parameter *set* (see
+All values are SI. Each field carries its SI unit and a one-line meaning as dataclass
+metadata; :data:`RANGES` (the one table of plausible ranges, each with its reason) bounds every
+numeric field, and :data:`MAX_SAMPLES` the length of a run. :mod:`damperlab.parameters.io` uses
+them for validation messages, TOML comments, reports and plots. Sources of values belong to a parameter *set* (see
 :class:`Parameters.sources`), not to the schema.
 """
 
 from __future__ import annotations
 
 import math
+import unicodedata
 from dataclasses import dataclass, field, fields
 from typing import Any, Mapping
 
 from ..errors import ParameterError
+from .quantities import as_float
 
 
-def quantity(unit: str, doc: str, *, low: float | None = 0.0, high: float | None = None,
-             strict: bool = True, **default: float) -> Any:
-    """A float field with unit, description and range (``low < value`` when ``strict``)."""
-    return field(metadata={"unit": unit, "doc": doc, "low": low, "high": high, "strict": strict}, **default)
+# Plausible range of every numeric field: "Section.field": (lowest, highest, why), inclusive, in
+# the field's SI unit. Wide on purpose (studies scale values 0.5-2x, optimisers roam), but a
+# value outside is a typo, a wrong unit or a hostile file, refused before anything is simulated.
+RANGES: dict[str, tuple[float, float, str]] = {
+    "ValveTable.delta_p": (0.0, 1e9, "10 kbar is beyond any hydraulic valve"),
+    "ValveTable.flow": (0.0, 1.0, "1 m^3/s (60,000 l/min) is beyond any damper valve"),
+    "ValveTable.flow_scale": (1e-3, 1e3, "Table 4 scales by 0.7-1.3; a factor of 1000 is another valve"),
+    "ParametricValve.bleed_area": (1e-12, 1e-3, "a 1 um hole up to a 36 mm hole"),
+    "ParametricValve.discharge_coefficient": (0.05, 1.0, "long viscous passages ~0.1, an ideal orifice 1"),
+    "ParametricValve.crack_pressure": (0.0, 1e8, "up to 1000 bar"),
+    "ParametricValve.disc_area_gradient": (0.0, 1e-6, "1 mm^2 per pascal opens a disc fully at once"),
+    "ParametricValve.max_disc_area": (0.0, 1e-3, "larger than any damper bore"),
+    "ParametricValve.laminar_pressure": (1.0, 1e7, "1 Pa to 100 bar"),
+    "ParametricValve.max_pressure": (1e3, 1e9, "the tabulation spans 10 mbar to 10 kbar"),
+    "ParametricValve.flow_scale": (1e-3, 1e3, "as for a valve table"),
+    "Valves.smoothing_pressure": (1.0, 1e6, "1 Pa to 10 bar; docs/model.md uses 1-2 kPa"),
+    "Fluid.bulk_modulus": (1e8, 1e10, "oils 1-2 GPa; 0.1-10 GPa spans every liquid"),
+    "Fluid.reference_density": (500.0, 2000.0, "hydraulic liquids are 800-1100 kg/m^3"),
+    "Fluid.gas_oil_mass_ratio": (0.0, 0.1, "10 % free gas by mass is a foam, not an oil"),
+    "Fluid.gas_constant": (8.0, 8.7, "the universal constant is 8.314 J/(mol K); a specific one, in J/(kg K), is wrong here"),
+    "Fluid.gas_molar_mass": (0.002, 0.2, "hydrogen 0.002 to sulphur hexafluoride 0.146 kg/mol"),
+    "Fluid.temperature": (200.0, 500.0, "-73 to 227 degC covers any damper in service"),
+    "Fluid.atmospheric_pressure": (1e4, 2e5, "ambient pressure from high altitude to a pressurised room"),
+    "Geometry.rod_diameter": (1e-3, 0.2, "1 mm to 200 mm (industrial dampers)"),
+    "Geometry.bore_diameter": (2e-3, 0.5, "2 mm to 500 mm"),
+    "Geometry.rebound_length": (1e-3, 2.0, "1 mm to 2 m of chamber"),
+    "Geometry.compression_length": (1e-3, 2.0, "1 mm to 2 m of chamber"),
+    "Geometry.reserve_volume": (1e-7, 0.1, "0.1 ml to 100 l"),
+    "Geometry.oil_volume": (1e-7, 0.1, "0.1 ml to 100 l"),
+    "Geometry.gas_pressure": (1e4, 1e8, "0.1-1000 bar absolute; twin-tubes charge 2-10 bar, monotubes ~30 bar"),
+    "Geometry.tube_mass": (0.01, 1000.0, "10 g to 1 t of damper body"),
+    "Topmount.moving_mass": (1e-3, 1000.0, "1 g to 1 t on the rod"),
+    "Topmount.stiffness": (100.0, 1e9, "a soft bushing to a rigid steel mount"),
+    "Topmount.damping": (1e-2, 1e6, "a rubber mount always dissipates; 1e6 N s/m is a damper itself"),
+    "Friction.max_force": (0.0, 1e4, "seal friction is 10-100 N; 10 kN would stall the tester"),
+    "Friction.reference_velocity": (1e-6, 1.0, "the tanh law's knee, 1 um/s to 1 m/s"),
+    "Actuator.piston_area": (1e-6, 0.1, "1 mm^2 to 0.1 m^2"),
+    "Actuator.chamber_volume": (1e-8, 0.1, "10 mm^3 to 100 l"),
+    "Actuator.piston_mass": (0.01, 1e4, "10 g to 10 t"),
+    "Actuator.viscous_friction": (0.0, 1e6, "Table 2 gives 10 N s/m"),
+    "Actuator.bulk_modulus": (1e8, 1e10, "oils 1-2 GPa; 0.1-10 GPa spans every liquid"),
+    "Actuator.oil_density": (500.0, 2000.0, "hydraulic liquids are 800-1100 kg/m^3"),
+    "Actuator.leakage_area": (0.0, 1e-4, "Table 3 bounds 1e-13-1e-9 m^2; 1 cm^2 is an open bypass"),
+    "Actuator.leakage_discharge_coefficient": (0.05, 1.0, "long viscous passages ~0.1, an ideal orifice 1"),
+    "Actuator.laminar_leakage": (0.0, 1e-6, "1e-6 m^3/(s Pa) leaks 6000 l/min at 1 bar"),
+    "Actuator.transition_pressure": (1.0, 1e7, "1 Pa to 100 bar"),
+    "ServoValve.natural_frequency": (1.0, 1e4, "rig servo-valves are 50-500 Hz"),
+    "ServoValve.damping_ratio": (0.01, 20.0, "Table 3 bounds 0.5-5"),
+    "ServoValve.discharge_coefficient": (0.05, 1.0, "Table 3 bounds 0.1-0.6"),
+    "ServoValve.port_area": (1e-8, 1e-2, "0.01 mm^2 to 100 cm^2 of metering land"),
+    "ServoValve.supply_pressure": (1e5, 1e8, "1 to 1000 bar absolute"),
+    "ServoValve.return_pressure": (1e3, 1e7, "absolute, above vacuum, below 100 bar"),
+    "ServoValve.null_width": (1e-12, 0.5, "a fraction of the spool command; 1e-9 stands for an ideal critical-centre null"),
+    "Controller.proportional": (0.0, 1e5, "Table 2 gives 52 per metre"),
+    "Controller.integral": (0.0, 1e7, "Table 2 gives 100 per metre-second"),
+    "Controller.derivative": (0.0, 1e3, "Table 2 gives 0"),
+    "Controller.feedforward": (0.0, 1e3, "Table 2 gives 0"),
+    "Controller.command_limit": (1e-3, 10.0, "the normalised command saturates near 1"),
+    "Test.duration": (1e-2, 1e5, "10 ms to 28 h of analysed window; see also MAX_SAMPLES"),
+    "Test.settle_time": (0.0, 1e3, "the slowest mode settles in well under a second"),
+    "Test.output_rate": (10.0, 1e6, "10 Hz to 1 MHz of sampling"),
+    "Test.band_low": (0.0, 1e5, "below the Nyquist frequency of any rate"),
+    "Test.band_high": (1e-2, 1e5, "below the Nyquist frequency of any rate"),
+    "Test.drive_rms": (1e-7, 0.1, "0.1 um, a rig's resolution, to 10 cm rms, beyond a damper's stroke"),
+    "Test.seed": (0, 2 ** 63 - 1, "TOML integers are 64-bit signed"),
+}
+
+# (settle_time + duration) * output_rate at most: a simulation keeps ~0.7 kB per output sample
+# (measured: 128 MB for 190,000 samples), so 5e6 samples is ~3.4 GB.
+MAX_SAMPLES = 5_000_000
+MAX_VALVE_POINTS = 10_000  # points of one valve table
+MAX_NAME_LENGTH = 200  # characters of a set's name
+MAX_SOURCE_LENGTH = 1000  # characters of one value's source
 
 
-def _check_number(path: str, value: Any, meta: Mapping[str, Any]) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f"{path}: expected a number [{meta['unit']}], got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ParameterError(f"{path}: value {value!r} is not finite")
-    low, high, strict = meta.get("low"), meta.get("high"), meta.get("strict", True)
-    if low is not None and (value <= low if strict else value < low):
-        relation = ">" if strict else ">="
-        raise ParameterError(f"{path} = {value!r} [{meta['unit']}]: must be {relation} {low!r}")
-    if high is not None and value > high:
-        raise ParameterError(f"{path} = {value!r} [{meta['unit']}]: must be <= {high!r}")
+def quantity(unit: str, doc: str, **default: float) -> Any:
+    """A float field with its SI unit and description; its range is ``RANGES["Section.field"]``."""
+    return field(metadata={"unit": unit, "doc": doc}, **default)
+
+
+def plausible_range(cls: type | str, name: str) -> tuple[float, float, str]:
+    """``(lowest, highest, why)`` of field ``name`` of section ``cls``."""
+    return RANGES[f"{cls if isinstance(cls, str) else cls.__name__}.{name}"]
+
+
+def check_number(path: str, value: Any, unit: str, rng: tuple[float, float, str]) -> float:
+    """``value`` as a float, or ParameterError naming ``path``, the value and the plausible range."""
+    number = as_float(value, path, unit)
+    if not math.isfinite(number):
+        raise ParameterError(f"{path}: value {number!r} is not finite")
+    low, high, why = rng
+    if not low <= number <= high:
+        raise ParameterError(f"{path} = {value!r:.60} [{unit}] is outside the plausible range "
+                             f"{low:g} to {high:g} {unit} ({why})")
+    return number
+
+
+def check_text(path: str, value: Any, max_length: int) -> str:
+    """A non-empty one-line string of printable characters (it goes on one TOML line), or ParameterError."""
+    if not isinstance(value, str):
+        raise ParameterError(f"{path}: expected a one-line string, got {type(value).__name__} {value!r:.60}")
+    if not value.strip():
+        raise ParameterError(f"{path}: must not be empty")
+    if len(value) > max_length:
+        raise ParameterError(f"{path}: {len(value)} characters, at most {max_length} allowed")
+    bad = next((c for c in value if unicodedata.category(c) in ("Cc", "Cs", "Zl", "Zp")), None)
+    if bad is not None:
+        raise ParameterError(f"{path} = {value!r:.60}: must be one line of printable text (contains {bad!r})")
     return value
 
 
@@ -42,7 +135,8 @@ class Section:
     def __post_init__(self) -> None:
         for f in fields(self):  # type: ignore[arg-type]
             if "unit" in f.metadata:
-                value = _check_number(f.name, getattr(self, f.name), f.metadata)
+                value = check_number(f.name, getattr(self, f.name), f.metadata["unit"],
+                                     plausible_range(type(self), f.name))
                 object.__setattr__(self, f.name, value)
 
 
@@ -67,10 +161,13 @@ class ValveTable(Section):
         super().__post_init__()
         for name in ("delta_p", "flow"):
             values = getattr(self, name)
-            try:
-                values = tuple(float(v) for v in values)
-            except (TypeError, ValueError):
-                raise ParameterError(f"{name}: expected a list of numbers, got {values!r}") from None
+            unit = "Pa" if name == "delta_p" else "m^3/s"
+            if isinstance(values, (str, bytes, Mapping)) or not hasattr(values, "__len__"):
+                raise ParameterError(f"{name}: expected a list of numbers [{unit}], got {values!r:.60}")
+            if len(values) > MAX_VALVE_POINTS:
+                raise ParameterError(f"{name}: {len(values)} points, at most {MAX_VALVE_POINTS} allowed")
+            rng = plausible_range(ValveTable, name)
+            values = tuple(check_number(f"{name}[{i}]", v, unit, rng) for i, v in enumerate(values))
             object.__setattr__(self, name, values)
         dp, q = self.delta_p, self.flow
         if len(dp) != len(q):
@@ -78,9 +175,6 @@ class ValveTable(Section):
         if len(dp) < 2:
             raise ParameterError(f"delta_p: a valve table needs at least 2 points, got {len(dp)}")
         for name, values in (("delta_p", dp), ("flow", q)):
-            for i, v in enumerate(values):
-                if not math.isfinite(v):
-                    raise ParameterError(f"{name}[{i}] = {v!r} is not finite")
             if values[0] != 0.0:
                 raise ParameterError(f"{name}[0] = {values[0]!r}: a valve table starts at (0, 0)")
             for i in range(1, len(values)):
@@ -101,10 +195,10 @@ class ParametricValve(Section):
     """
 
     bleed_area: float = quantity("m^2", "area of the always-open bleed orifice")
-    discharge_coefficient: float = quantity("-", "discharge coefficient of bleed and disc", high=1.0)
-    crack_pressure: float = quantity("Pa", "pressure drop at which the disc stack lifts", strict=False)
-    disc_area_gradient: float = quantity("m^2/Pa", "opening area of the disc per pascal above cracking", strict=False)
-    max_disc_area: float = quantity("m^2", "fully open disc area", strict=False)
+    discharge_coefficient: float = quantity("-", "discharge coefficient of bleed and disc")
+    crack_pressure: float = quantity("Pa", "pressure drop at which the disc stack lifts")
+    disc_area_gradient: float = quantity("m^2/Pa", "opening area of the disc per pascal above cracking")
+    max_disc_area: float = quantity("m^2", "fully open disc area")
     laminar_pressure: float = quantity("Pa", "pressure drop of the laminar-turbulent transition")
     max_pressure: float = quantity("Pa", "largest pressure drop of the tabulation")
     flow_scale: float = quantity("-", "multiplier of the flow at a given pressure drop", default=1.0)
@@ -127,7 +221,9 @@ class Valves:
         "Pa", "width over which a valve pair's net flow is smoothed through Δp = 0")
 
     def __post_init__(self) -> None:
-        _check_number("smoothing_pressure", self.smoothing_pressure, Valves.__dataclass_fields__["smoothing_pressure"].metadata)
+        value = check_number("smoothing_pressure", self.smoothing_pressure, "Pa",
+                             plausible_range(Valves, "smoothing_pressure"))
+        object.__setattr__(self, "smoothing_pressure", value)
 
 
 # --------------------------------------------------------------------------- damper
@@ -138,7 +234,7 @@ class Fluid(Section):
 
     bulk_modulus: float = quantity("Pa", "bulk modulus of the gas-free oil")
     reference_density: float = quantity("kg/m^3", "oil density at atmospheric pressure and test temperature")
-    gas_oil_mass_ratio: float = quantity("-", "free (undissolved) gas mass per oil mass, ζ", strict=False)
+    gas_oil_mass_ratio: float = quantity("-", "free (undissolved) gas mass per oil mass, ζ")
     gas_constant: float = quantity("J/(mol K)", "universal gas constant R")
     gas_molar_mass: float = quantity("kg/mol", "molar mass of the gas (nitrogen)")
     temperature: float = quantity("K", "oil and gas temperature (isothermal)")
@@ -178,7 +274,7 @@ class Topmount(Section):
 class Friction(Section):
     """Piston/rod dry friction, tanh law (paper eq. 3)."""
 
-    max_force: float = quantity("N", "maximal dry friction force F_fric_max", strict=False)
+    max_force: float = quantity("N", "maximal dry friction force F_fric_max")
     reference_velocity: float = quantity("m/s", "reference velocity v_ref of the tanh law")
 
 
@@ -202,12 +298,12 @@ class Actuator(Section):
     piston_area: float = quantity("m^2", "annulus area of each side, A_p")
     chamber_volume: float = quantity("m^3", "volume of chamber A and of chamber B at mid stroke")
     piston_mass: float = quantity("kg", "actuator piston + rod mass")
-    viscous_friction: float = quantity("N s/m", "viscous friction of the actuator piston", strict=False)
+    viscous_friction: float = quantity("N s/m", "viscous friction of the actuator piston")
     bulk_modulus: float = quantity("Pa", "bulk modulus of the tester oil")
     oil_density: float = quantity("kg/m^3", "tester oil density")
-    leakage_area: float = quantity("m^2", "cross-port leakage orifice area A_L (paper Table 3)", strict=False)
-    leakage_discharge_coefficient: float = quantity("-", "discharge coefficient of the leakage orifice", high=1.0)
-    laminar_leakage: float = quantity("m^3/(s Pa)", "laminar cross-port leakage conductance", strict=False)
+    leakage_area: float = quantity("m^2", "cross-port leakage orifice area A_L (paper Table 3)")
+    leakage_discharge_coefficient: float = quantity("-", "discharge coefficient of the leakage orifice")
+    laminar_leakage: float = quantity("m^3/(s Pa)", "laminar cross-port leakage conductance")
     transition_pressure: float = quantity("Pa", "laminar-turbulent transition of the orifice laws")
 
 
@@ -217,7 +313,7 @@ class ServoValve(Section):
 
     natural_frequency: float = quantity("Hz", "natural frequency of the spool transfer function")
     damping_ratio: float = quantity("-", "damping ratio of the spool transfer function")
-    discharge_coefficient: float = quantity("-", "discharge coefficient of the metering lands", high=1.0)
+    discharge_coefficient: float = quantity("-", "discharge coefficient of the metering lands")
     port_area: float = quantity("m^2", "metering area of one land at full spool stroke")
     supply_pressure: float = quantity("Pa", "absolute supply pressure")
     return_pressure: float = quantity("Pa", "absolute return pressure")
@@ -234,10 +330,10 @@ class ServoValve(Section):
 class Controller(Section):
     """PID displacement controller: spool command u = P·e + I·∫e + D·ė + FF·ẋ_cmd, |u| ≤ u_max."""
 
-    proportional: float = quantity("1/m", "normalised spool command per metre of error", strict=False)
-    integral: float = quantity("1/(m s)", "per metre-second of integrated error", strict=False)
-    derivative: float = quantity("s/m", "per metre/second of error rate", strict=False)
-    feedforward: float = quantity("s/m", "per metre/second of command velocity", strict=False)
+    proportional: float = quantity("1/m", "normalised spool command per metre of error")
+    integral: float = quantity("1/(m s)", "per metre-second of integrated error")
+    derivative: float = quantity("s/m", "per metre/second of error rate")
+    feedforward: float = quantity("s/m", "per metre/second of command velocity")
     command_limit: float = quantity("-", "saturation of the normalised spool command")
 
 
@@ -257,22 +353,29 @@ class Test(Section):
     """The random-excitation vibration test (paper §2, §3)."""
 
     duration: float = quantity("s", "length of the analysed window")
-    settle_time: float = quantity("s", "simulated and discarded before the window", strict=False)
+    settle_time: float = quantity("s", "simulated and discarded before the window")
     output_rate: float = quantity("Hz", "sample rate of the returned signals")
-    band_low: float = quantity("Hz", "lower edge of the random drive band", strict=False)
+    band_low: float = quantity("Hz", "lower edge of the random drive band")
     band_high: float = quantity("Hz", "upper edge of the random drive band")
     drive_rms: float = quantity("m", "rms of the random displacement drive")
     seed: int = field(default=0, metadata={"doc": "seed of the random drive"})
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ParameterError(f"seed: expected a non-negative integer, got {self.seed!r}")
+        low, high, why = plausible_range(Test, "seed")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not low <= self.seed <= high:
+            raise ParameterError(f"seed: expected an integer from {low} to {high} ({why}), got {self.seed!r:.60}")
         if self.band_high <= self.band_low:
             raise ParameterError(f"band_high = {self.band_high!r} Hz must exceed band_low = {self.band_low!r} Hz")
         if self.band_high >= self.output_rate / 2:
             raise ParameterError(
                 f"band_high = {self.band_high!r} Hz must be below the Nyquist frequency {self.output_rate / 2!r} Hz")
+        samples = (self.settle_time + self.duration) * self.output_rate
+        if samples > MAX_SAMPLES:
+            raise ParameterError(
+                f"duration: (settle_time + duration) * output_rate = ({self.settle_time!r} + {self.duration!r}) s * "
+                f"{self.output_rate!r} Hz = {samples:.4g} samples, more than the {MAX_SAMPLES:.0e} a run may hold "
+                "(about 0.7 kB each)")
 
 
 # --------------------------------------------------------------------------- whole set
@@ -290,3 +393,10 @@ class Parameters:
     test: Test
     name: str = field(default="unnamed", compare=False)
     sources: Mapping[str, str] = field(default_factory=dict, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        check_text("name", self.name, MAX_NAME_LENGTH)
+        if not isinstance(self.sources, Mapping):
+            raise ParameterError(f"sources: expected a mapping of dotted path to source, got {self.sources!r:.60}")
+        for path, source in self.sources.items():
+            check_text(f"source of {path}", source, MAX_SOURCE_LENGTH)

@@ -90,5 +90,5 @@ def test_simulation_failure_exits_1(tmp_path):
 
 
 def test_usage_error_exits_2():
-    assert main(["simulate"]) == 2  # --out is required
+    assert main(["simulate", "--no-such-option"]) == 2
     assert main([]) == 2

@@ -82,6 +82,10 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
     pieces = []
     total = n_settle + n_window
     done = 0
+    compile_time = _warm_up(model, y, grid, -n_settle / rate, rate, substeps, newton_tol, method)
+    loop_start = _time.perf_counter()
+    if progress is not None:  # compiled (or loaded from numba's cache): the integration starts now
+        progress(0.0, total / rate)
     while done < total:
         n = min(chunk, (n_settle - done) if done < n_settle else total - done)
         t_start = (done - n_settle) / rate
@@ -99,14 +103,27 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
     if bad.any():
         j, i = np.argwhere(bad)[0]
         raise SimulationError(f"signal {SIGNAL_NAMES[j]} is not finite at t = {i / rate:.5f} s", time=i / rate)
-    elapsed = _time.perf_counter() - start
+    elapsed = _time.perf_counter() - loop_start
     attrs = {"drive": type(drive).__name__, "drive_settings": drive_settings(drive), "output_rate": rate,
              "settle_time": n_settle / rate, "substeps": substeps, "newton_tol": newton_tol,
              "solver": f"{method} fixed step (numba)", "run_time": elapsed,
+             "setup_time": loop_start - start - compile_time, "compile_time": compile_time,
              "parameter_hash": parameter_hash(params), "damperlab_version": package_version(),
              "n_states": N_STATES}
     return SimulationResult(np.arange(n_window) / rate, {name: signals[i].copy() for i, name in
                                                           enumerate(SIGNAL_NAMES)}, dict(SIGNALS), params, attrs)
+
+
+def _warm_up(model, y, grid, t_start, rate, substeps, newton_tol, method) -> float:
+    """Compile the integrator (or load it from numba's cache) on a copy of the state, if this
+    process has not yet; returns the time taken [s] (0 when already compiled)."""
+    from . import solver
+
+    if getattr(solver._integrate, "signatures", True):  # compiled already, or numba disabled
+        return 0.0
+    start = _time.perf_counter()
+    integrate(model, y.copy(), grid, t_start, 1, rate, substeps=substeps, newton_tol=newton_tol, method=method)
+    return _time.perf_counter() - start
 
 
 def drive_settings(drive: Drive) -> dict:

@@ -39,6 +39,7 @@ import numpy as np
 
 from .drives import Drive, RandomDrive
 from ._files import replace_into
+from ._netcdf import cf_conventions
 from .errors import InputError
 from .measurement import Measurement
 from .parameters import Parameters, default_parameters, flatten, parameter_hash, replace
@@ -193,7 +194,7 @@ def _write_netcdf(measurement: Measurement, attrs: dict, path: Path) -> None:
             for name, values in measurement.channels.items()}
     dataset = xr.Dataset(data, coords={"time": ("time", measurement.time, {"units": "s"})},
                          attrs=attrs)
-    dataset.to_netcdf(path, engine="h5netcdf")
+    cf_conventions(dataset).to_netcdf(path, engine="h5netcdf")  # inside replace_into: atomic
 
 
 __all__ = ["DISCREPANCIES", "synthesize", "write_measurement"]

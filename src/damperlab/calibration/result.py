@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from .._files import replace_into, write_text
+from .._netcdf import write_netcdf
 from ..errors import InputError
 from ..parameters import Parameters, load_parameters, save_parameters
 from .free import FreeParameter
@@ -153,7 +154,7 @@ class CalibrationResult:
         data = {f"rod_acceleration_{k}": ("time", self.signals[k], {"units": "m/s^2"}) for k in SERIES}
         dataset = xr.Dataset(data, coords={"time": ("time", self.time, {"units": "s"})},
                              attrs={"synthetic": int(self.synthetic), "method": self.method})
-        replace_into(paths["signals"], lambda tmp: dataset.to_netcdf(tmp, engine="h5netcdf"))
+        write_netcdf(paths["signals"], dataset)  # CF-1.8 attributes, atomic
         return paths
 
     @classmethod

@@ -14,6 +14,11 @@ import sys
 from ..errors import InputError, SimulationError
 
 COMMANDS = ("params", "simulate", "synthesize", "calibrate", "sensitivity", "fv", "optimize", "report", "demo")
+# what --out names: a folder checked and given a manifest (a study's folder resumes), or one file
+OUTPUT_KIND = {"simulate": "folder", "calibrate": "folder", "fv": "folder", "optimize": "folder", "demo": "folder",
+               "sensitivity": "study", "synthesize": "file", "report": "file", "params": "file"}
+# optional dependency (top-level module) -> extra that installs it
+EXTRAS = {"matplotlib": "plot", "SALib": "sensitivity", "dask": "dask", "distributed": "dask", "nptdms": "formats"}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -29,20 +34,32 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``damperlab`` console script; returns the exit code."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv == ["--version"]:  # fast path: no command module (numpy, numba, xarray) imported
+        from .._files import package_version
+        print(package_version())
+        return 0
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse exits 2 on bad usage, 0 on --help
         return int(exc.code or 0)
     if args.version:
-        from ..simulation import package_version
+        from .._files import package_version
         print(package_version())
         return 0
     if args.command is None:
         parser.print_help()
         return 2
     try:
-        return int(args.func(args) or 0)
+        return _run(args, ["damperlab", *argv])
+    except ModuleNotFoundError as exc:
+        root = (exc.name or "").split(".")[0]
+        if root not in EXTRAS:
+            raise
+        print(f"damperlab {args.command}: error: this needs {root}, which is not installed: "
+              f"pip install 'damperlab[{EXTRAS[root]}]'", file=sys.stderr)
+        return 2
     except InputError as exc:
         print(f"damperlab {args.command}: error: {exc}", file=sys.stderr)
         return 2
@@ -54,3 +71,37 @@ def main(argv: list[str] | None = None) -> int:
         return 130
 
 
+
+
+def _input_paths(args: argparse.Namespace) -> list[str]:
+    """Every option value that names an existing file (inputs may lie in the output folder)."""
+    from pathlib import Path
+
+    values = []
+    for value in vars(args).values():
+        for item in value if isinstance(value, list) else [value]:
+            if isinstance(item, str) and item and Path(item).is_file():
+                values.append(item)
+    return values
+
+
+def _run(args: argparse.Namespace, command: list[str]) -> int:
+    """Run the command inside its output folder (checked, manifest) or after the overwrite check."""
+    from .._files import OutputFolder, refuse_overwrite
+    from ._common import figures_available
+
+    if hasattr(args, "no_figures") and not args.no_figures and not figures_available():
+        print(f"damperlab {args.command}: matplotlib is not installed (pip install 'damperlab[plot]'): "
+              "figures skipped", file=sys.stderr)
+        args.no_figures = True
+    kind = OUTPUT_KIND.get(args.command)
+    out = getattr(args, "out", None)
+    if kind == "file" and out is not None:
+        refuse_overwrite(out, getattr(args, "force", False))
+    if kind not in ("folder", "study") or out is None:
+        return int(args.func(args) or 0)
+    store = getattr(args, "store", None)
+    with OutputFolder(out, mode="resume" if kind == "study" else "new", force=getattr(args, "force", False),
+                      command=command, inputs=_input_paths(args), extra_roots=[store] if store else [],
+                      seed=getattr(args, "seed", None)):
+        return int(args.func(args) or 0)

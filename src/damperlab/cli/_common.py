@@ -6,10 +6,11 @@ import argparse
 import ast
 import json
 import re
+import math
 import sys
 from pathlib import Path
 
-from .._files import write_text
+from .._files import current_folder, write_text
 from ..errors import InputError
 from ..parameters import Parameters, default_parameters, load_parameters, replace
 
@@ -47,7 +48,58 @@ def parameters_from_args(args: argparse.Namespace) -> Parameters:
             raise InputError(f"--set {item!r}: expected PATH=VALUE, e.g. damper.topmount.stiffness=2e5")
         path, text = item.split("=", 1)
         updates[path.strip()] = set_value(path.strip(), text.strip())
-    return replace(params, updates, source="command line --set") if updates else params
+    params = replace(params, updates, source="command line --set") if updates else params
+    folder = current_folder()
+    if folder is not None:
+        from ..parameters import parameter_hash
+
+        folder.note(parameter_set=params.name, parameter_hash=parameter_hash(params))
+    return params
+
+
+def add_output_options(parser: argparse.ArgumentParser, default: str | None, *, what: str = "folder",
+                       figures: bool = True, progress: bool = True, force: bool = True) -> None:
+    """The options every writing command shares: ``--out``, ``--force``, ``--no-figures``, ``--no-progress``."""
+    kind = "FILE" if what == "file" else "DIR"
+    parser.add_argument("--out", metavar=kind, default=default, required=default is None,
+                        help=f"output {what}" + (f" (default {default})" if default else ""))
+    if force:
+        parser.add_argument("--force", action="store_true",
+                            help=f"write into a non-empty output {what}" if what == "folder" else
+                            "overwrite an existing output file")
+    if figures:
+        parser.add_argument("--no-figures", action="store_true", help="skip the figures")
+    if progress:
+        parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def figures_available() -> bool:
+    """Whether matplotlib can be imported (the ``plot`` extra)."""
+    import importlib.util
+
+    try:
+        return importlib.util.find_spec("matplotlib") is not None
+    except ValueError:  # sys.modules["matplotlib"] is None (or has no spec)
+        return False
+
+
+def parse_band(text: str, option: str = "--band", weight: bool = True) -> tuple[float, float, float]:
+    """``LOW:HIGH[:WEIGHT]`` [Hz] as (low, high, weight); weight 1 when not given."""
+    parts = text.split(":")
+    form = "LOW:HIGH[:WEIGHT]" if weight else "LOW:HIGH"
+    if len(parts) not in ((2, 3) if weight else (2,)):
+        raise InputError(f"{option} {text!r}: expected {form} in Hz, e.g. 50:500")
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        raise InputError(f"{option} {text!r}: expected {form} in Hz, e.g. 50:500") from None
+    low, high = values[0], values[1]
+    if not all(math.isfinite(v) for v in values) or not 0 <= low < high:
+        raise InputError(f"{option} {text!r}: expected 0 <= LOW < HIGH [Hz]")
+    w = values[2] if len(values) == 3 else 1.0
+    if not w > 0:
+        raise InputError(f"{option} {text!r}: the weight must be positive")
+    return low, high, w
 
 
 def output_dir(path: str | Path) -> Path:
@@ -73,7 +125,53 @@ def progress_bar(description: str, unit: str = "s"):
                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} " + unit + " [{elapsed}<{remaining}]")
 
     def update(done: float, total: float) -> None:
+        if done == 0:  # (re)start: the clock of the rate and ETA starts now, e.g. after compiling
+            bar.reset(total=total)
         bar.total = total
         bar.n = done
         bar.refresh()
     return update, bar.close
+
+
+def add_measurement_options(parser: argparse.ArgumentParser, *, drive: bool = False) -> None:
+    """``--channel CANONICAL=COLUMN[:UNIT]`` (repeatable), ``--csv-delimiter``, ``--csv-decimal``
+    and, with ``drive``, ``--drive-channel``: how a measurement file is read."""
+    group = parser.add_argument_group("reading measurement files")
+    group.add_argument("--channel", metavar="CANONICAL=COLUMN[:UNIT]", action="append", default=[],
+                       help="map a column of the file to a channel, with its unit if the file has none, e.g. "
+                            "--channel rod_acceleration='acceleration:g' (repeatable; then only mapped channels "
+                            "are read; canonical: command_displacement, tube_displacement, rod_acceleration, "
+                            "load_cell_force, damper_force, stroke, temperature)")
+    group.add_argument("--csv-delimiter", choices=("comma", "semicolon", "tab"),
+                       help="CSV column delimiter (default: detected)")
+    group.add_argument("--csv-decimal", choices=("point", "comma"), help="CSV decimal separator (default: detected)")
+    if drive:
+        group.add_argument("--drive-channel", choices=("command_displacement", "tube_displacement"),
+                           help="channel replayed as the displacement command (default: command_displacement, "
+                                "else tube_displacement with a warning)")
+
+
+def read_measurement_from_args(args: argparse.Namespace, path):
+    """Read ``path`` as ``--channel``/``--csv-*`` say and print which column became which channel."""
+    from ..measurement import read_measurement
+    from ..measurement.mapping import describe, parse_channel_specs
+
+    channels, units = parse_channel_specs(args.channel)
+    delimiter = {"comma": ",", "semicolon": ";", "tab": "\t"}.get(args.csv_delimiter)
+    decimal = {"point": ".", "comma": ","}.get(args.csv_decimal)
+    measurement = read_measurement(path, channels=channels, units=units, csv_delimiter=delimiter,
+                                   csv_decimal=decimal)
+    print(describe(measurement))
+    return measurement
+
+
+def replayed_channel(args: argparse.Namespace, measurement) -> str:
+    """The channel replayed as the drive (``--drive-channel`` or the default), printed; warns on stderr
+    when the measured tube displacement stands in for the servo command."""
+    from ..measurement.mapping import drive_channel
+
+    name, warning = drive_channel(measurement, getattr(args, "drive_channel", None))
+    print(f"drive: {name} replayed as the displacement command")
+    if warning:
+        print(f"warning: {warning}", file=sys.stderr)
+    return name

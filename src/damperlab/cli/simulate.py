@@ -5,17 +5,20 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ..drives import RandomDrive, SineDrive
+from ..drives import RandomDrive, ReplayDrive, SineDrive
 from ..simulation import simulate, solver_error
 from ..solver import DEFAULT_METHOD, METHODS
-from ._common import add_parameter_options, output_dir, parameters_from_args, progress_bar, write_json
+from ._common import add_output_options, add_parameter_options, output_dir, parameters_from_args, progress_bar, write_json
+from ._common import add_measurement_options, read_measurement_from_args, replayed_channel
 
 
 def register(sub) -> None:
     parser = sub.add_parser("simulate", help="simulate one test of the damper on the tester")
     add_parameter_options(parser)
-    parser.add_argument("--drive", choices=["random", "sine"], default="random",
-                        help="random: the test section's band-limited drive; sine: --amplitude/--frequency/--cycles")
+    parser.add_argument("--drive", metavar="random|sine|FILE", default="random",
+                        help="random: the test section's band-limited drive; sine: --amplitude/--frequency/--cycles; "
+                             "FILE: replay a measured displacement from any measurement format (RPC-III, TDMS, "
+                             "CSV, ...; see --channel, --drive-channel)")
     parser.add_argument("--amplitude", type=float, default=0.01, help="sine amplitude [m] (default 0.01)")
     parser.add_argument("--frequency", type=float, default=1.0, help="sine frequency [Hz] (default 1)")
     parser.add_argument("--cycles", type=int, default=3, help="sine cycles (default 3)")
@@ -26,7 +29,8 @@ def register(sub) -> None:
                         help="Newton tolerance in units of each state's scale (default 1e-4)")
     parser.add_argument("--check-accuracy", action="store_true",
                         help="also run 4x the substeps and report the rod-acceleration PSD error (in summary.json)")
-    parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    add_output_options(parser, "simulate")
+    add_measurement_options(parser, drive=True)
     parser.set_defaults(func=run)
 
 
@@ -34,18 +38,21 @@ def drive_from_args(args, params):
     """The drive chosen on the command line."""
     if args.drive == "sine":
         return SineDrive(amplitude=args.amplitude, frequency=args.frequency, cycles=args.cycles)
-    return RandomDrive.from_test(params.test)
+    if args.drive == "random":
+        return RandomDrive.from_test(params.test)
+    measurement = read_measurement_from_args(args, args.drive)
+    channel = replayed_channel(args, measurement)
+    return ReplayDrive(time=measurement.time, displacement=measurement[channel])
 
 
 def run_simulation(params, drive, out: Path, *, quiet: bool = False, solver: dict | None = None,
-                   check_accuracy: bool = False) -> dict:
-    """Simulate and write result.nc, summary.json, psd.png and time.png into ``out``.
+                   check_accuracy: bool = False, figures: bool = True) -> dict:
+    """Simulate and write result.nc, summary.json and (``figures``) psd.png and time.png into ``out``.
 
     ``solver`` holds keyword arguments of :func:`damperlab.simulate` (method, substeps,
-    newton_tol); ``check_accuracy`` adds :func:`damperlab.solver_error` to the summary.
+    newton_tol); ``check_accuracy`` adds :func:`damperlab.solver_error` to the summary;
+    ``quiet`` hides the progress bar.
     """
-    from ..plotting.simulation import plot_psd, plot_time_window
-
     update, close = progress_bar("simulate") if not quiet else (None, lambda: None)
     try:
         result = simulate(params, drive, progress=update, **(solver or {}))
@@ -56,8 +63,11 @@ def run_simulation(params, drive, out: Path, *, quiet: bool = False, solver: dic
     if check_accuracy:
         summary["solver_error"] = solver_error(params, drive, result)
     write_json(out / "summary.json", summary)
-    plot_psd(result, out / "psd.png")
-    plot_time_window(result, out / "time.png")
+    if figures:
+        from ..plotting.simulation import plot_psd, plot_time_window
+
+        plot_psd(result, out / "psd.png")
+        plot_time_window(result, out / "time.png")
     return {"result": result, "summary": summary}
 
 
@@ -66,9 +76,12 @@ def run(args) -> int:
     out = output_dir(args.out)
     drive = drive_from_args(args, params)
     solver = {"method": args.method, "substeps": args.substeps, "newton_tol": args.newton_tol}
-    summary = run_simulation(params, drive, out, solver=solver, check_accuracy=args.check_accuracy)["summary"]
+    summary = run_simulation(params, drive, out, solver=solver, check_accuracy=args.check_accuracy,
+                             quiet=args.no_progress, figures=not args.no_figures)["summary"]
+    compiled = f" (+ {summary['compile_time_s']:.2f} s compiling or loading the solver)" if summary.get(
+        "compile_time_s") else ""
     print(f"rod acceleration rms {summary['rod_acceleration_rms_m_s2']:.3g} m/s^2, peak force "
-          f"{summary['peak_force_N']:.4g} N, run time {summary['run_time_s']:.2f} s -> {out}")
+          f"{summary['peak_force_N']:.4g} N, run time {summary['run_time_s']:.2f} s{compiled} -> {out}")
     if args.check_accuracy:
         err = summary["solver_error"]
         print(f"solver error: rod-acceleration PSD within {err['rod_acceleration_psd_error_dB']:.4f} dB of a run with "

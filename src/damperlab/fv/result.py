@@ -31,6 +31,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from .._files import replace_into
+from .._netcdf import write_netcdf
 from ..errors import InputError
 from .conventions import DESCRIPTIONS, REBOUND_POSITIVE, check_convention
 
@@ -165,6 +166,9 @@ class FVResult:
                          f"{r['compression_force']:10.1f} {r['gas_force']:8.1f} {r['energy']:8.3f} "
                          f"{r['temperature']:7.1f} {int(r['n_cycles']):3d}/{int(r['n_cycles_found']):<2d}  "
                          f"{r['source']}")
+        if "static_gas_force" in self.attrs:
+            lines.append(f"static gas force at rest: {self.attrs['static_gas_force']:.1f} N (the 'gas' column is the "
+                         "mean of the reversal forces, which adds the gas spring's stroke dependence)")
         return "\n".join(lines)
 
     # ------------------------------------------------------------------ files
@@ -208,7 +212,7 @@ class FVResult:
             text = json.dumps(self.to_dict(), indent=1, allow_nan=False)
             return replace_into(path, lambda tmp: tmp.write_text(text + "\n"))
         if suffix == ".nc":
-            return replace_into(path, lambda tmp: self.dataset.to_netcdf(tmp, engine="h5netcdf"))
+            return write_netcdf(path, self.dataset)  # CF-1.8 attributes, atomic
         if suffix == ".csv":
             return replace_into(path, lambda tmp: tmp.write_text(self.points_csv()))
         raise InputError(f"{path}: unknown F–v result format {suffix!r} (use .json, .nc or .csv)")

@@ -11,6 +11,7 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 
 from .._files import replace_into, write_text
+from .._netcdf import write_netcdf as _write_cf_netcdf
 from ..errors import InputError
 
 
@@ -60,7 +61,7 @@ def write_csv(path: Path, header: Sequence[str], rows: Iterable[Sequence[Any]]) 
 
 def write_netcdf(path: Path, dataset) -> Path:
     """Write an ``xarray.Dataset`` to netCDF-4 (h5netcdf) atomically."""
-    return replace_into(path, lambda tmp: dataset.to_netcdf(tmp, engine="h5netcdf"))
+    return _write_cf_netcdf(path, dataset)  # CF-1.8 attributes, atomic
 
 
 def read_netcdf(path: str | Path):

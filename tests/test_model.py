@@ -167,3 +167,54 @@ def test_random_drive_fft_grid_equals_direct_sum():
     x_sum, v_sum = d.window(t[::-1])  # not an ascending grid: the direct sum of sines
     assert np.allclose(x_grid, x_sum[::-1], rtol=0, atol=1e-12 * np.abs(x_grid).max())
     assert np.allclose(v_grid, v_sum[::-1], rtol=0, atol=1e-12 * np.abs(v_grid).max())
+
+
+def test_psd_does_not_depend_on_the_valve_blend_width(random_run):
+    """Issue 10: δ from 200 to 2000 Pa moves the paper's test PSD by <= 0.02 dB (was 0.54 dB max)."""
+    from damperlab.spectra import psd_difference_db
+    runs = {d: dl.simulate(dl.replace(P, {"damper.valves.smoothing_pressure": d})) for d in (200.0, 2000.0)}
+    for d in (200.0, 2000.0):
+        assert psd_difference_db(runs[d]["rod_acceleration"], random_run["rod_acceleration"], 2000.0, 500.0) <= 0.02
+    assert psd_difference_db(runs[200.0]["rod_acceleration"], runs[2000.0]["rod_acceleration"], 2000.0, 500.0) <= 0.02
+
+
+def test_oil_level_limits_quoted_in_global_factors():
+    """sensitivity.factors.GLOBAL_FACTORS: oil x1.3 simulates with ~15 cm^3 of gas, x1.35 leaves none."""
+    v = P.damper.geometry.oil_volume
+    assert dl.derive(dl.replace(P, {"damper.geometry.oil_volume": 1.3 * v})).gas_volume_initial == pytest.approx(
+        15e-6, rel=0.01)
+    with pytest.raises(dl.ParameterError, match="no gas volume"):
+        dl.replace(P, {"damper.geometry.oil_volume": 1.35 * v})
+
+
+def test_static_gas_force_is_reported_at_rest():
+    """Issue 10: the static gas force is -(p - p0) A_rod at rest (-151.6 N), not the reversal mean (-155.6 N)."""
+    from damperlab.model import static_gas_force
+    force = static_gas_force(P)
+    y = equilibrium_state(P, compile_parameters(P))
+    assert force == pytest.approx(-151.6, abs=0.1)
+    assert force < 0  # the gas pushes the rod out (rebound positive)
+    assert P.damper.topmount.stiffness * y[0] == pytest.approx(force, rel=1e-9)  # the topmount carries it
+
+
+def _topmount_crossovers(span):
+    from damperlab.spectra import welch_psd
+    drive = dl.RandomDrive.from_test(P.test)
+    k = P.damper.topmount.stiffness
+    psd = {}
+    for s in (1 - span, 1 + span):
+        r = dl.simulate(dl.replace(P, {"damper.topmount.stiffness": s * k}), drive)
+        f, psd[s] = welch_psd(r["rod_acceleration"], r.sample_rate)
+    effect = np.sign(np.log10(psd[1 + span]) - np.log10(psd[1 - span]))
+    sel = f >= 30.0
+    f, effect = f[sel], effect[sel]
+    return [0.5 * (f[i] + f[i + 1]) for i in range(len(f) - 1) if effect[i] != effect[i + 1]], effect[0]
+
+
+def test_topmount_contributor_crossover_is_where_docs_say():
+    """docs/model.md: a stiffer topmount lowers the PSD above 30 Hz until ~37 Hz (±30 %) / ~53 Hz (±10 %)."""
+    high, sign_high = _topmount_crossovers(0.3)
+    low, sign_low = _topmount_crossovers(0.1)
+    assert sign_high < 0 and sign_low < 0
+    assert 35.0 < high[0] < 39.1
+    assert 50.8 < low[0] < 54.7

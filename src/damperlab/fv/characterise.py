@@ -21,7 +21,8 @@ from ..errors import InputError
 from ..measurement import Measurement, read_measurement
 from ..parameters import Parameters, default_parameters, derive, parameter_hash, to_toml
 from ..simulation import package_version, simulate
-from .conventions import REBOUND_POSITIVE
+from ..model import static_gas_force
+from .conventions import REBOUND_POSITIVE, sign_from_rebound_positive
 from .programme import FVProgramme, load_programme
 from .result import FVResult, assemble
 from .signals import (DEFAULT_THRESHOLD, DEFAULT_WINDOW_FRACTION, analyse_cycle, estimate_velocity,
@@ -96,6 +97,9 @@ def fv_from_model(parameters: Parameters | None = None, programme: FVProgramme |
     attrs = {"velocity_method": "the model's stroke velocity (a state of the simulation)",
              "cycle_segmentation": "the drive's periods from the start of the analysed window",
              "definitions": DEFINITIONS, "temperature_note": "the model is isothermal at damper.fluid.temperature",
+             "static_gas_force": sign_from_rebound_positive(convention) * static_gas_force(params),
+             "static_gas_force_note": "force on the rod at rest [N] (the gas force proper); gas_force per point is "
+                                      "the reversal mean, which adds the gas spring's stroke dependence",
              "programme": programme.to_dict(), "parameter_set": params.name, "parameter_hash": parameter_hash(params),
              "parameters_toml": to_toml(params), "damperlab_version": package_version(), "created": _now()}
     return assemble(points, convention, "model", attrs, PHASE_POINTS)

@@ -231,10 +231,11 @@ GLOBAL_FACTORS = (
 """Default factors of the Morris/Sobol studies, Table 4 at ±30 % where the damper stays
 feasible: rod and bore diameter scaled together by s with the oil and reserve volumes as s²
 (a geometrically similar cross-section; rod or bore alone at ±30 % leaves no gas volume or
-unfilled chambers), and the oil level at ±10 % (at ×1.25 the nominal damper has too little
-gas left for a static equilibrium)."""
+unfilled chambers), and the oil level at ±10 % as in Table 4's low range (measured: ×1.3 is
+still feasible, 15 cm³ of gas left and 4.36 bar the lowest pressure of the paper's test;
+×1.35 leaves no gas volume)."""
 
 DEFAULT_BANDS = (band(0, 30), band(30, 70), band(70, 150), band(150, 300), band(300, 500), band(0, 500))
-"""Default bands over the paper's 0–500 Hz: the 0–30 Hz drive band, 30–70 Hz below the topmount
-crossover (≈70 Hz), 70–150 Hz where aeration and oil level act, 150–300 Hz, 300–500 Hz around
+"""Default bands over the paper's 0–500 Hz: the 0–30 Hz drive band, 30–70 Hz below the paper's
+topmount crossover (≈70 Hz; the model's is 37–53 Hz, docs/model.md), 70–150 Hz where aeration and oil level act, 150–300 Hz, 300–500 Hz around
 the piston compression valve's 350 Hz effect, and the whole range."""

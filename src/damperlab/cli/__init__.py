@@ -13,7 +13,7 @@ import sys
 
 from ..errors import InputError, SimulationError
 
-COMMANDS = ("params", "simulate", "synthesize", "calibrate", "sensitivity", "fv", "optimize", "report", "demo")
+COMMANDS = ("params", "simulate", "synthesize", "calibrate", "sensitivity", "fv", "optimize", "report", "demo", "app")
 # what --out names: a folder checked and given a manifest (a study's folder resumes), or one file
 OUTPUT_KIND = {"simulate": "folder", "calibrate": "folder", "fv": "folder", "optimize": "folder", "demo": "folder",
                "sensitivity": "study", "synthesize": "file", "report": "file", "params": "file"}

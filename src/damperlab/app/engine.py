@@ -1,0 +1,130 @@
+"""What the page shows for one design: PSD, band table, F–v against its band, time window.
+
+:class:`Evaluator` holds the baseline (the design the app started from) and turns a parameter
+set into a JSON-ready *view*. The F–v ladder is the ``"quick"`` programme (one analysed cycle
+per point, as the design optimisation uses) and is cached per damper design: drive changes
+(``test.*`` other than the settling time) do not re-run it.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections import OrderedDict
+from typing import Any
+
+import numpy as np
+
+from ..drives import RandomDrive
+from ..fv import FVTarget, compare_to_target, fv_from_model
+from ..parameters import Parameters, flatten, parameter_hash
+from ..sensitivity.factors import DEFAULT_BANDS
+from ..simulation import simulate
+from ..spectra import band_rms, welch_psd
+
+FV_PROGRAMME = "quick"
+RELATIVE_TOLERANCE = 0.10  # F–v band: ±10 % of the baseline's peak forces (at least 10 N)
+BANDS = tuple((b.name, b.low, b.high) for b in DEFAULT_BANDS) + (("50-500 Hz", 50.0, 500.0),)
+TIME_WINDOW = (1.0, 1.5)  # [s] of the analysed window shown
+F_MAX_PSD = 1000.0  # [Hz]
+FV_CACHE_SIZE = 64
+
+
+def fv_key(params: Parameters) -> str:
+    """Key of the F–v cache: every value except the random test's drive (its settling time kept)."""
+    flat = {k: v for k, v in flatten(params).items() if not k.startswith("test.") or k == "test.settle_time"}
+    return repr(sorted(flat.items()))
+
+
+def _finite(values) -> list:
+    return [float(v) if math.isfinite(v) else None for v in np.asarray(values, dtype=float).ravel()]
+
+
+class Evaluator:
+    """Turns parameter sets into views compared with a baseline.
+
+    Parameters
+    ----------
+    baseline : Parameters
+        The reference design (the PSD, band table and F–v band refer to it).
+    """
+
+    def __init__(self, baseline: Parameters):
+        self.baseline = baseline
+        self._fv_cache: OrderedDict[str, Any] = OrderedDict()
+        self._lock = threading.Lock()
+        self._base = self._compute(baseline)
+        self.target = FVTarget.from_result(self._base["fv_result"], relative_tolerance=RELATIVE_TOLERANCE,
+                                           name="baseline F-v ±10 %")
+        self.baseline_view = self.view(baseline)
+
+    # ------------------------------------------------------------------ pieces
+    def fv(self, params: Parameters):
+        """The F–v characterisation of ``params`` (cached per damper design)."""
+        key = fv_key(params)
+        with self._lock:
+            if key in self._fv_cache:
+                self._fv_cache.move_to_end(key)
+                return self._fv_cache[key], True
+        result = fv_from_model(params, FV_PROGRAMME)
+        with self._lock:
+            self._fv_cache[key] = result
+            while len(self._fv_cache) > FV_CACHE_SIZE:
+                self._fv_cache.popitem(last=False)
+        return result, False
+
+    def _compute(self, params: Parameters) -> dict[str, Any]:
+        t0 = time.perf_counter()
+        result = simulate(params, RandomDrive.from_test(params.test))
+        t1 = time.perf_counter()
+        fv_result, cached = self.fv(params)
+        t2 = time.perf_counter()
+        acc = result["rod_acceleration"]
+        f, psd = welch_psd(acc, result.sample_rate)
+        return {"result": result, "f": f, "psd": psd, "fv_result": fv_result, "fv_cached": cached,
+                "band_rms": band_rms(f, psd, [(lo, hi) for _, lo, hi in BANDS]),
+                "timing": {"simulate_s": t1 - t0, "fv_s": t2 - t1}}
+
+    # ------------------------------------------------------------------ the view
+    def view(self, params: Parameters, changes: dict | None = None) -> dict[str, Any]:
+        """JSON-ready view of ``params`` against the baseline (SI units throughout).
+
+        Raises
+        ------
+        SimulationError
+            If the random test or an F–v point fails to simulate.
+        """
+        t0 = time.perf_counter()
+        now = self._compute(params) if params is not self.baseline or not hasattr(self, "baseline_view") else self._base
+        base = self._base
+        keep = (now["f"] > 0) & (now["f"] <= F_MAX_PSD)
+        summary = now["result"].summary()
+        bands = [{"name": name, "low": lo, "high": hi, "baseline_rms": float(b), "rms": float(c),
+                  "change_dB": float(20 * math.log10(c / b)) if b > 0 and c > 0 else None}
+                 for (name, lo, hi), b, c in zip(BANDS, base["band_rms"], now["band_rms"])]
+        rows = compare_to_target(now["fv_result"], self.target)
+        fv_rows = [{**r, "margin_N": float(r["tolerance"] - abs(r["deviation"])),
+                    "margin": float(1.0 - abs(r["normalised"]))} for r in rows if r["direction"] != "gas"]
+        worst = min(fv_rows, key=lambda r: r["margin"])
+        rate = now["result"].sample_rate
+        i0, i1 = (int(round(t * rate)) for t in TIME_WINDOW)
+        view = {
+            "parameter_hash": parameter_hash(params), "changes": changes or {},
+            "summary": {k: summary[k] for k in ("rod_acceleration_rms_m_s2", "rod_acceleration_peak_m_s2",
+                                                 "peak_force_N", "min_chamber_pressure_Pa")},
+            "psd": {"unit": "(m/s^2)^2/Hz", "f": _finite(now["f"][keep]), "current": _finite(now["psd"][keep]),
+                    "baseline": _finite(base["psd"][keep])},
+            "bands": bands,
+            "fv": {"programme": FV_PROGRAMME, "relative_tolerance": RELATIVE_TOLERANCE, "cached": now["fv_cached"],
+                   "target": {d: {"speed": list(getattr(self.target, f"{d}_velocity")),
+                                  "force": list(getattr(self.target, f"{d}_force")),
+                                  "tolerance": list(getattr(self.target, f"{d}_tolerance"))}
+                              for d in ("rebound", "compression")},
+                   "rows": fv_rows, "worst_margin": worst["margin"], "worst": worst,
+                   "inside": all(r["inside"] for r in fv_rows)},
+            "time": {"t": _finite(now["result"].time[i0:i1]), "current": _finite(now["result"]["rod_acceleration"][i0:i1]),
+                     "baseline": _finite(base["result"]["rod_acceleration"][i0:i1]), "unit": "m/s^2"},
+            "timing": {**now["timing"], "fv_cached": now["fv_cached"], "total_s": time.perf_counter() - t0},
+        }
+        return view

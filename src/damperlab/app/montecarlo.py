@@ -1,0 +1,190 @@
+"""Production tolerances as a Monte Carlo: band levels and F–v margins of many toleranced parts.
+
+Each factor varies as value·(1 + δ), δ normal with the tolerance as 3σ or uniform within ±
+the tolerance, independently and seeded. Every part runs the random test and the F–v ladder
+through :func:`damperlab.executor.make_executor` (the studies' executor). The drivers of the
+spread are standardised regression coefficients: SRC² of a factor is the share of the
+output's variance it explains in a linear fit (their sum is the fit's R²).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from ..drives import RandomDrive
+from ..errors import InputError
+from ..executor import make_executor
+from ..fv import FVTarget, compare_to_target, fv_from_model
+from ..parameters import Parameters, flatten, replace
+from ..simulation import simulate
+from ..spectra import band_rms, welch_psd
+from .engine import BANDS, FV_PROGRAMME
+
+DISTRIBUTIONS = ("normal", "uniform")
+MAX_RUNS = 5000
+DEFAULT_DURATION = 2.0  # [s] analysed window of each part's random test
+
+
+def sample(params: Parameters, tolerances: Mapping[str, Mapping[str, Any]], n: int, seed: int) -> tuple[list[str], np.ndarray]:
+    """Relative deviations δ (n × factors) of the toleranced factors.
+
+    Parameters
+    ----------
+    tolerances : mapping
+        Path → ``{"tolerance": fraction, "distribution": "normal" | "uniform"}``; a zero
+        tolerance leaves the factor out.
+    """
+    flat = flatten(params)
+    names, columns = [], []
+    rng = np.random.default_rng(seed)
+    for path, spec in tolerances.items():
+        if path not in flat:
+            raise InputError(f"tolerance of {path!r}: not a parameter")
+        tol, dist = spec.get("tolerance"), spec.get("distribution", "normal")
+        if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not math.isfinite(tol) or not 0 <= tol < 1:
+            raise InputError(f"tolerance of {path} = {tol!r}: expected a fraction in [0, 1)")
+        if dist not in DISTRIBUTIONS:
+            raise InputError(f"distribution of {path} = {dist!r}: expected one of {', '.join(DISTRIBUTIONS)}")
+        if tol == 0:
+            continue
+        names.append(path)
+        columns.append(rng.normal(0.0, tol / 3.0, n) if dist == "normal" else rng.uniform(-tol, tol, n))
+    if not names:
+        raise InputError("Monte Carlo: no factor has a tolerance above 0")
+    return names, np.column_stack(columns)
+
+
+def part_response(params: Parameters, target: FVTarget, duration: float | None, updates: dict) -> dict:
+    """Band rms [m/s^2] and F–v margins [-] of one toleranced part (runs in a worker)."""
+    part = replace(params, updates, source="tolerance Monte Carlo") if updates else params
+    drive = RandomDrive.from_test(part.test)
+    if duration is not None:
+        drive = RandomDrive(duration=duration, rms=drive.rms, band=drive.band, seed=drive.seed)
+    acc = simulate(part, drive)["rod_acceleration"]
+    f, psd = welch_psd(acc, part.test.output_rate)
+    rows = [r for r in compare_to_target(fv_from_model(part, FV_PROGRAMME), target) if r["direction"] != "gas"]
+    return {"band_rms": [float(v) for v in band_rms(f, psd, [(lo, hi) for _, lo, hi in BANDS])],
+            "normalised": [float(r["normalised"]) for r in rows]}
+
+
+def drivers(x: np.ndarray, y: np.ndarray, names: list[str]) -> dict[str, Any]:
+    """Standardised regression coefficients of ``y`` on the columns of ``x``; SRC² as variance shares."""
+    ok = np.isfinite(y)
+    x, y = x[ok], y[ok]
+    if len(y) < x.shape[1] + 2 or np.std(y) == 0:
+        return {"r2": None, "factors": [{"path": n, "src": None, "share": None} for n in names]}
+    sx, sy = x.std(axis=0), y.std()
+    z = (x - x.mean(axis=0)) / np.where(sx > 0, sx, 1.0)
+    coef, *_ = np.linalg.lstsq(np.column_stack([np.ones(len(y)), z]), (y - y.mean()) / sy, rcond=None)
+    fit = np.column_stack([np.ones(len(y)), z]) @ coef
+    r2 = 1.0 - np.sum(((y - y.mean()) / sy - fit) ** 2) / len(y)
+    factors = [{"path": n, "src": float(c), "share": float(c * c)} for n, c in zip(names, coef[1:])]
+    return {"r2": float(r2), "factors": sorted(factors, key=lambda f: -f["share"])}
+
+
+def run_monte_carlo(params: Parameters, baseline: Parameters, target: FVTarget, tolerances: Mapping, *,
+                    n: int = 200, seed: int = 0, band: int = len(BANDS) - 1, vibration_target_db: float = 1.0,
+                    duration: float | None = DEFAULT_DURATION, workers: int | None = None,
+                    progress: Callable[[int, int, int], None] | None = None) -> dict[str, Any]:
+    """Run ``n`` toleranced parts of ``params`` and summarise them.
+
+    Parameters
+    ----------
+    params : Parameters
+        The nominal design (the page's current one).
+    baseline : Parameters
+        The reference design: band levels are in dB re its band rms, on the same (possibly
+        shortened) test.
+    target : FVTarget
+        The F–v band (the baseline's ±10 %).
+    tolerances : mapping
+        See :func:`sample`.
+    n, seed : int
+        Number of parts and seed of the sampling.
+    band : int
+        Index into :data:`damperlab.app.engine.BANDS` of the vibration criterion.
+    vibration_target_db : float
+        A part passes the vibration criterion if its level in ``band`` is at most this many dB
+        above the baseline's.
+    duration : float, optional
+        Analysed window of the random test [s]; default :data:`DEFAULT_DURATION` (2 s instead
+        of the test's 10 s: five times fewer steps; every part sees the same drive, so the
+        part-to-part differences stay those of the design). None: the test's own duration.
+    workers : int, optional
+        Local worker processes (default: the available cores).
+    progress : callable, optional
+        ``progress(done, total, failed)`` after each part.
+
+    Returns
+    -------
+    dict
+        ``levels_dB`` (parts × bands), ``worst_margin`` per part, ``margins`` (parts × points,
+        1 − |deviation| / tolerance), shares inside the F–v band / under the vibration target /
+        both, drivers of the level in ``band`` and of the signed F–v deviation at the critical
+        point (the lowest mean margin), failures, wall time.
+    """
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_RUNS:
+        raise InputError(f"Monte Carlo runs = {n!r}: expected a whole number in 1..{MAX_RUNS}")
+    if isinstance(band, bool) or not isinstance(band, int) or not 0 <= band < len(BANDS):
+        raise InputError(f"Monte Carlo band = {band!r}: expected an index 0..{len(BANDS) - 1}")
+    if duration is not None and not (isinstance(duration, (int, float)) and 0.5 <= duration <= 600):
+        raise InputError(f"Monte Carlo duration = {duration!r} s: expected 0.5..600 s")
+    if not (isinstance(vibration_target_db, (int, float)) and math.isfinite(vibration_target_db)):
+        raise InputError(f"vibration target = {vibration_target_db!r} dB: expected a number")
+    names, delta = sample(params, tolerances, n, seed)
+    baseline_rms = np.asarray(part_response(baseline, target, duration, {})["band_rms"])
+    flat = flatten(params)
+    tasks = [{p: flat[p] * (1.0 + d) for p, d in zip(names, row)} for row in delta]
+    start = time.perf_counter()
+    done = failed = 0
+
+    def on_result(outcome) -> None:
+        nonlocal done, failed
+        done += 1
+        failed += not outcome.ok
+        if progress is not None:
+            progress(done, n, failed)
+
+    fn = functools.partial(part_response, params, target, duration)
+    with make_executor(None, workers) as executor:
+        outcomes = executor.map(fn, tasks, on_result=on_result, progress=False, description="tolerance Monte Carlo")
+    nb, npts = len(BANDS), 2 * target.n_points
+    levels = np.full((n, nb), np.nan)
+    normalised = np.full((n, npts), np.nan)
+    errors = []
+    for o in outcomes:
+        if o.ok:
+            levels[o.index] = 20 * np.log10(np.asarray(o.value["band_rms"]) / baseline_rms)
+            normalised[o.index, :len(o.value["normalised"])] = o.value["normalised"]
+        elif len(errors) < 5:
+            errors.append(o.error)
+    margins = 1.0 - np.abs(normalised)
+    ok = np.all(np.isfinite(levels), axis=1) & np.all(np.isfinite(margins), axis=1)
+    critical = int(np.argmin(np.nanmean(np.where(ok[:, None], margins, np.nan), axis=0))) if ok.any() else 0
+    rows = [(d, i) for i in range(target.n_points) for d in ("rebound", "compression")]
+    speeds = {"rebound": target.rebound_velocity, "compression": target.compression_velocity}
+    worst = np.where(ok, np.min(np.where(np.isfinite(margins), margins, np.inf), axis=1), np.nan)
+    inside_fv = ok & (worst >= 0)
+    under = ok & (levels[:, band] <= vibration_target_db)
+    good = max(int(ok.sum()), 1)
+
+    def clean(a):
+        return [[None if not math.isfinite(v) else float(v) for v in row] for row in a] if a.ndim == 2 else \
+            [None if not math.isfinite(v) else float(v) for v in a]
+
+    return {"n": n, "seed": seed, "completed": int(ok.sum()), "failed": int(n - ok.sum()), "errors": errors,
+            "factors": names, "deviations": clean(delta), "bands": [b[0] for b in BANDS], "band": band,
+            "vibration_target_dB": float(vibration_target_db), "duration_s": duration,
+            "levels_dB": clean(levels), "margins": clean(margins), "worst_margin": clean(worst),
+            "share_inside_fv": float(inside_fv.sum() / good), "share_under_target": float(under.sum() / good),
+            "share_both": float((inside_fv & under).sum() / good),
+            "fv_points": [{"direction": d, "point": i, "speed": float(speeds[d][i])} for d, i in rows],
+            "critical_point": critical,
+            "drivers": {"level_dB": drivers(delta, levels[:, band], names),
+                        "fv_deviation": drivers(delta, normalised[:, critical], names)},
+            "wall_time_s": time.perf_counter() - start, "workers": workers}

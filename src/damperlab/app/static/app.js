@@ -1,0 +1,353 @@
+// damperlab what-if page: controls -> JSON endpoints -> views drawn as SVG (no library, nothing fetched
+// from elsewhere). State kept on window.damperlab for tests: view (last good), serial (views drawn).
+"use strict";
+(function () {
+  const app = window.damperlab = {view: null, baseline: null, serial: 0, controls: [], values: {}, good: {}};
+  const $ = (sel) => document.querySelector(sel);
+  const NS = "http://www.w3.org/2000/svg";
+  let inFlight = false, pending = false;
+
+  // ------------------------------------------------------------------ helpers
+  function fmt(v, digits = 4) {
+    if (v === null || v === undefined || !isFinite(v)) return "–";
+    if (v === 0) return "0";
+    const a = Math.abs(v);
+    return (a >= 1e5 || a < 1e-3) ? v.toExponential(digits - 1) : String(Number(v.toPrecision(digits)));
+  }
+  async function post(url, body) {
+    const r = await fetch(url, {method: "POST", headers: {"Content-Type": "application/json"},
+                               body: JSON.stringify(body), credentials: "same-origin"});
+    let data = null;
+    try { data = await r.json(); } catch (e) { data = {error: `HTTP ${r.status}`}; }
+    if (!r.ok) throw new Error(data.error || `HTTP ${r.status}`);
+    return data;
+  }
+  function showError(msg) { const e = $("#error"); e.textContent = msg; e.hidden = !msg; }
+  function el(tag, attrs = {}, text) {
+    const e = document.createElementNS(NS, tag);
+    for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
+    if (text !== undefined) e.textContent = text;
+    return e;
+  }
+
+  // ------------------------------------------------------------------ plotting (SVG)
+  function niceTicks(lo, hi, n = 6) {
+    const span = hi - lo || 1, step0 = span / n, mag = Math.pow(10, Math.floor(Math.log10(step0)));
+    const step = [1, 2, 2.5, 5, 10].map((m) => m * mag).find((s) => span / s <= n) || 10 * mag;
+    const out = [];
+    for (let t = Math.ceil(lo / step) * step; t <= hi + 1e-9 * span; t += step) out.push(Math.abs(t) < 1e-12 * span ? 0 : t);
+    return out;
+  }
+  function extent(arrays, log) {
+    let lo = Infinity, hi = -Infinity;
+    for (const a of arrays) for (const v of a) {
+      if (v === null || !isFinite(v) || (log && v <= 0)) continue;
+      lo = Math.min(lo, v); hi = Math.max(hi, v);
+    }
+    if (!isFinite(lo)) { lo = log ? 1 : 0; hi = log ? 10 : 1; }
+    if (lo === hi) { lo = log ? lo / 2 : lo - 1; hi = log ? hi * 2 : hi + 1; }
+    if (log) return [Math.pow(10, Math.floor(Math.log10(lo))), Math.pow(10, Math.ceil(Math.log10(hi)))];
+    const pad = 0.05 * (hi - lo);
+    return [lo - pad, hi + pad];
+  }
+  // spec: {xlog, ylog, xlabel, ylabel, series: [{x, y, cls, kind: line|points|area|bars, y2, id}], vlines, hlines}
+  function plot(svg, spec) {
+    while (svg.firstChild) svg.removeChild(svg.firstChild);
+    const [W, H] = svg.getAttribute("viewBox").split(" ").slice(2).map(Number);
+    const m = {l: 62, r: 12, t: 10, b: 38}, pw = W - m.l - m.r, ph = H - m.t - m.b;
+    const xs = spec.series.map((s) => s.x), ys = spec.series.flatMap((s) => s.y2 ? [s.y, s.y2] : [s.y]);
+    const xr = spec.xlim || extent(xs, spec.xlog), yr = spec.ylim || extent(ys, spec.ylog);
+    const tx = (v) => spec.xlog ? Math.log10(v) : v, ty = (v) => spec.ylog ? Math.log10(v) : v;
+    const X = (v) => m.l + (tx(v) - tx(xr[0])) / (tx(xr[1]) - tx(xr[0])) * pw;
+    const Y = (v) => m.t + ph - (ty(v) - ty(yr[0])) / (ty(yr[1]) - ty(yr[0])) * ph;
+    const ticks = (r, log) => log ? Array.from({length: Math.round(Math.log10(r[1] / r[0])) + 1},
+                                                 (_, i) => r[0] * Math.pow(10, i)) : niceTicks(r[0], r[1]);
+    for (const t of ticks(xr, spec.xlog)) {
+      svg.appendChild(el("line", {class: "grid", x1: X(t), x2: X(t), y1: m.t, y2: m.t + ph}));
+      svg.appendChild(el("text", {x: X(t), y: m.t + ph + 14, "text-anchor": "middle"}, fmt(t, 3)));
+    }
+    for (const t of ticks(yr, spec.ylog)) {
+      svg.appendChild(el("line", {class: "grid", x1: m.l, x2: m.l + pw, y1: Y(t), y2: Y(t)}));
+      svg.appendChild(el("text", {x: m.l - 4, y: Y(t) + 4, "text-anchor": "end"}, fmt(t, 3)));
+    }
+    svg.appendChild(el("rect", {class: "axis", x: m.l, y: m.t, width: pw, height: ph}));
+    svg.appendChild(el("text", {x: m.l + pw / 2, y: H - 6, "text-anchor": "middle"}, spec.xlabel));
+    svg.appendChild(el("text", {x: 12, y: m.t + ph / 2, "text-anchor": "middle",
+                                transform: `rotate(-90 12 ${m.t + ph / 2})`}, spec.ylabel));
+    const ok = (x, y) => x !== null && y !== null && isFinite(x) && isFinite(y) &&
+                         (!spec.xlog || x > 0) && (!spec.ylog || y > 0);
+    for (const s of spec.series) {
+      const attrs = {class: s.cls};
+      if (s.id) attrs.id = s.id;
+      if (s.kind === "area") {
+        const up = [], down = [];
+        s.x.forEach((x, i) => { if (ok(x, s.y[i]) && ok(x, s.y2[i])) { up.push(`${X(x)},${Y(s.y2[i])}`); down.unshift(`${X(x)},${Y(s.y[i])}`); } });
+        attrs.points = up.concat(down).join(" ");
+        svg.appendChild(el("polygon", attrs));
+      } else if (s.kind === "bars") {
+        const g = el("g", attrs);
+        s.x.forEach((x, i) => g.appendChild(el("rect", {class: "bar", x: X(x), width: Math.max(1, X(s.x2[i]) - X(x) - 1),
+                                                         y: Y(s.y[i]), height: Y(yr[0]) - Y(s.y[i])})));
+        svg.appendChild(g);
+      } else {
+        const pts = [];
+        s.x.forEach((x, i) => { if (ok(x, s.y[i])) pts.push(`${X(x).toFixed(2)},${Y(s.y[i]).toFixed(2)}`); });
+        attrs.points = pts.join(" ");
+        if (s.kind === "points") {
+          const g = el("g", {class: s.cls});
+          s.x.forEach((x, i) => { if (ok(x, s.y[i])) g.appendChild(el("circle", {class: "pt" + (s.out && s.out[i] ? " out" : ""), cx: X(x), cy: Y(s.y[i]), r: 3.5})); });
+          svg.appendChild(g);
+        }
+        svg.appendChild(el("polyline", attrs));
+      }
+    }
+    for (const v of spec.vlines || []) svg.appendChild(el("line", {class: "limit", x1: X(v), x2: X(v), y1: m.t, y2: m.t + ph}));
+    for (const v of spec.hlines || []) svg.appendChild(el("line", {class: "limit", x1: m.l, x2: m.l + pw, y1: Y(v), y2: Y(v)}));
+  }
+
+  // ------------------------------------------------------------------ views
+  function psdScale(a) {
+    const unit = $("#psd-unit").value, g2 = app.g0 * app.g0;
+    if (unit === "g") return a.map((v) => v === null ? null : v / g2);
+    if (unit === "db") return a.map((v) => v === null || v <= 0 ? null : 10 * Math.log10(v));
+    return a;
+  }
+  function drawPsd(v) {
+    const unit = {si: "(m/s²)²/Hz", g: "g²/Hz", db: "dB re 1 (m/s²)²/Hz"}[$("#psd-unit").value];
+    plot($("#psd"), {xlog: true, ylog: $("#psd-unit").value !== "db", xlabel: "frequency [Hz]", ylabel: `PSD [${unit}]`,
+      series: [{x: v.psd.f, y: psdScale(v.psd.baseline), cls: "baseline", id: "psd-baseline"},
+               {x: v.psd.f, y: psdScale(v.psd.current), cls: "current", id: "psd-current"}]});
+  }
+  function drawFv(v) {
+    const t = v.fv.target, series = [];
+    for (const [d, s] of [["rebound", 1], ["compression", -1]]) {
+      const x = t[d].speed.map((u) => s * u);
+      series.push({x, y: t[d].force.map((f, i) => f - t[d].tolerance[i]), y2: t[d].force.map((f, i) => f + t[d].tolerance[i]),
+                   kind: "area", cls: "band"});
+      series.push({x, y: t[d].force, cls: "baseline"});
+      const rows = v.fv.rows.filter((r) => r.direction === d);
+      series.push({x: rows.map((r) => s * r.speed), y: rows.map((r) => r.force), out: rows.map((r) => !r.inside),
+                   kind: "points", cls: "current", id: `fv-${d}`});
+    }
+    plot($("#fv"), {xlabel: "peak velocity [m/s] (rebound +)", ylabel: "peak force [N] (rebound +)", series});
+    const w = v.fv.worst, check = $("#fv-check");
+    check.className = "check " + (v.fv.inside ? "ok" : "bad");
+    check.textContent = (v.fv.inside ? "Inside the ±10 % band" : "OUTSIDE the ±10 % band") +
+      ` — worst margin ${fmt(100 * v.fv.worst_margin, 3)} % of the tolerance (${fmt(w.margin_N, 3)} N, ${w.direction} at ${fmt(w.speed, 2)} m/s)` +
+      (v.fv.cached ? " · F–v from cache" : "");
+  }
+  function drawTables(v) {
+    $("#bands tbody").innerHTML = v.bands.map((b) => {
+      const c = b.change_dB, cls = c === null ? "" : (c > 0.005 ? "pos" : (c < -0.005 ? "neg" : ""));
+      return `<tr><td>${b.name}</td><td class="num">${fmt(b.baseline_rms)}</td><td class="num">${fmt(b.rms)}</td>` +
+             `<td class="num ${cls}">${c === null ? "–" : (c >= 0 ? "+" : "") + c.toFixed(2)}</td></tr>`;
+    }).join("");
+    $("#margins tbody").innerHTML = v.fv.rows.map((r) =>
+      `<tr class="${r.inside ? "" : "out"}"><td>${r.direction} ${r.point + 1}</td><td class="num">${fmt(r.speed, 3)}</td>` +
+      `<td class="num">${fmt(r.force)}</td><td class="num">${fmt(r.target_force)}</td><td class="num">${fmt(r.tolerance, 3)}</td>` +
+      `<td class="num">${fmt(r.margin_N, 3)}</td><td class="num">${fmt(100 * r.margin, 3)} %</td></tr>`).join("");
+    const s = v.summary;
+    $("#summary").textContent = `rms ${fmt(s.rod_acceleration_rms_m_s2)} m/s², peak ${fmt(s.rod_acceleration_peak_m_s2)} m/s², ` +
+      `peak force ${fmt(s.peak_force_N)} N, lowest chamber pressure ${fmt(s.min_chamber_pressure_Pa / 1e5, 3)} bar`;
+  }
+  function drawTime(v) {
+    plot($("#time"), {xlabel: "time in the analysed window [s]", ylabel: "rod acceleration [m/s²]",
+      series: [{x: v.time.t, y: v.time.baseline, cls: "baseline"}, {x: v.time.t, y: v.time.current, cls: "current", id: "time-current"}]});
+  }
+  function draw(v) {
+    app.view = v;
+    drawPsd(v); drawFv(v); drawTables(v); drawTime(v);
+    const tm = v.timing;
+    $("#timing").textContent = `simulation ${tm.simulate_s.toFixed(3)} s, F–v ${tm.fv_s.toFixed(3)} s` +
+      (app.lastRoundTrip ? `, round trip ${app.lastRoundTrip.toFixed(3)} s` : "");
+    app.serial += 1;
+    document.body.dataset.serial = String(app.serial);
+  }
+
+  // ------------------------------------------------------------------ controls
+  function toSlider(c, si) { return c.log ? Math.log10(Math.max(si, c.span[0])) : si; }
+  function fromSlider(c, pos) { return c.log ? Math.pow(10, Number(pos)) : Number(pos); }
+  function allowedText(c) {
+    const a = c.allowed, f = c.display_factor;
+    if (a.low !== null && a.high !== null) return `${fmt(a.low / f, 3)} – ${fmt(a.high / f, 3)}`;
+    if (a.low !== null) return "≥ " + fmt(a.low / f, 3);
+    return a.high !== null ? "≤ " + fmt(a.high / f, 3) : "any";
+  }
+  function setDisplayed(c, si) {
+    const row = document.querySelector(`tr[data-path="${c.path}"]`);
+    row.querySelector("input.slider").value = toSlider(c, si);
+    const num = row.querySelector("input.number");
+    num.value = String(Number((si / c.display_factor).toPrecision(6)));
+    num.classList.remove("invalid");
+  }
+  function buildControls(controls) {
+    const body = $("#controls tbody");
+    let group = null;
+    for (const c of controls) {
+      if (c.group !== group) {
+        group = c.group;
+        body.insertAdjacentHTML("beforeend", `<tr><td class="group" colspan="7">${group}</td></tr>`);
+      }
+      const tr = document.createElement("tr");
+      tr.dataset.path = c.path;
+      tr.title = `${c.path}: ${c.doc} [${c.unit}]`;
+      const lo = toSlider(c, c.span[0]), hi = toSlider(c, c.span[1]);
+      const step = (hi - lo) / 200;
+      const tolerable = c.group !== "Drive";
+      tr.innerHTML = `<td>${c.label}<br><input class="slider" type="range" min="${lo}" max="${hi}" step="${step}" ` +
+        `aria-label="${c.label}"></td><td><input class="number" type="text" aria-label="${c.label} value"></td>` +
+        `<td>${c.display_unit}</td><td class="num">${fmt(c.paper / c.display_factor)}</td><td title="${c.allowed.why || ""}">${allowedText(c)}</td>` +
+        `<td>${tolerable ? `<input class="tol" type="number" min="0" max="99" step="0.5" value="${100 * c.tolerance}">` : ""}</td>` +
+        `<td>${tolerable ? `<select class="dist"><option value="normal">normal</option><option value="uniform">uniform</option></select>` : ""}</td>`;
+      body.appendChild(tr);
+      setDisplayed(c, c.value);
+      tr.querySelector("input.slider").addEventListener("input", (e) => {
+        const si = fromSlider(c, e.target.value);
+        app.values[c.path] = si;
+        tr.querySelector("input.number").value = String(Number((si / c.display_factor).toPrecision(6)));
+        tr.querySelector("input.number").classList.remove("invalid");
+        requestView();
+      });
+      tr.querySelector("input.number").addEventListener("change", (e) => {
+        const text = e.target.value.trim(), num = Number(text);
+        app.values[c.path] = (text === "" || !isFinite(num)) ? text : num * c.display_factor;
+        app.lastEdited = c.path;
+        requestView();
+      });
+    }
+  }
+  function tolerances() {
+    const out = {};
+    for (const c of app.controls) {
+      const row = document.querySelector(`tr[data-path="${c.path}"]`), tol = row.querySelector("input.tol");
+      if (tol) out[c.path] = {tolerance: Number(tol.value) / 100, distribution: row.querySelector("select.dist").value};
+    }
+    return out;
+  }
+
+  // ------------------------------------------------------------------ requests
+  async function requestView() {
+    if (inFlight) { pending = true; return; }
+    inFlight = true; pending = false;
+    document.body.dataset.busy = "1";
+    const values = Object.assign({}, app.values), t0 = performance.now();
+    try {
+      const v = await post("/api/view", {values});
+      app.lastRoundTrip = (performance.now() - t0) / 1000;
+      app.good = values;
+      showError("");
+      draw(v);
+    } catch (err) {
+      showError(err.message + " — the last good view is kept");
+      const bad = app.lastEdited && document.querySelector(`tr[data-path="${app.lastEdited}"] input.number`);
+      if (bad) bad.classList.add("invalid");
+      app.values = Object.assign({}, app.good);  // the next change starts from the last good design
+      app.errors = (app.errors || 0) + 1;
+    } finally {
+      app.lastEdited = null;
+      inFlight = false;
+      document.body.dataset.busy = "0";
+      if (pending) requestView();
+    }
+  }
+  async function keep(url, extra, done) {
+    try {
+      const r = await post(url, Object.assign({values: app.good}, extra));
+      showError("");
+      done(r);
+    } catch (err) { showError(err.message); }
+  }
+
+  // ------------------------------------------------------------------ Monte Carlo
+  function histogram(svg, values, xlabel, limit) {
+    const v = values.filter((x) => x !== null && isFinite(x));
+    if (!v.length) return;
+    let lo = Math.min(...v), hi = Math.max(...v);
+    if (limit !== undefined) { lo = Math.min(lo, limit); hi = Math.max(hi, limit); }
+    if (hi === lo) { lo -= 0.5; hi += 0.5; }
+    const nb = 20, w = (hi - lo) / nb, counts = new Array(nb).fill(0);
+    for (const x of v) counts[Math.min(nb - 1, Math.floor((x - lo) / w))] += 1;
+    const x = counts.map((_, i) => lo + i * w);
+    plot(svg, {xlabel, ylabel: "parts", xlim: [lo, hi], ylim: [0, Math.max(...counts) * 1.1],
+               series: [{x, x2: x.map((a) => a + w), y: counts, kind: "bars", cls: "bars"}],
+               vlines: limit === undefined ? [] : [limit]});
+  }
+  function driversTable(d, title) {
+    if (!d || d.r2 === null) return `<p class="muted">${title}: too few parts or no spread</p>`;
+    const label = (p) => (app.controls.find((c) => c.path === p) || {label: p}).label;
+    return `<table><thead><tr><th colspan="2">${title} (linear fit R² ${fmt(d.r2, 3)})</th></tr>` +
+      `<tr><th>tolerance</th><th>share of variance (SRC²)</th></tr></thead><tbody>` +
+      d.factors.map((f) => `<tr><td>${label(f.path)}</td><td class="num">${fmt(100 * f.share, 3)} %</td></tr>`).join("") +
+      `</tbody></table>`;
+  }
+  function drawMc(r) {
+    const band = r.bands[r.band], crit = r.fv_points[r.critical_point];
+    $("#mc-result").innerHTML =
+      `<div><h3>Level ${band} [dB re baseline]</h3><svg id="mc-level" class="plot" viewBox="0 0 540 220"></svg></div>` +
+      `<div><h3>Worst F–v margin [fraction of the tolerance]</h3><svg id="mc-margin" class="plot" viewBox="0 0 540 220"></svg></div>` +
+      `<div id="mc-shares"><p><b>${fmt(100 * r.share_inside_fv, 3)} %</b> of the parts inside the F–v band, ` +
+      `<b>${fmt(100 * r.share_under_target, 3)} %</b> at most ${fmt(r.vibration_target_dB, 3)} dB above the baseline in ${band}, ` +
+      `<b>${fmt(100 * r.share_both, 3)} %</b> both (${r.completed} of ${r.n} parts completed, ${r.failed} failed; ` +
+      `${fmt(r.wall_time_s, 3)} s, test window ${r.duration_s === null ? "full" : r.duration_s + " s"}).</p>` +
+      (r.errors.length ? `<p class="muted">failures: ${r.errors.join("; ")}</p>` : "") + `</div>` +
+      `<div>${driversTable(r.drivers.level_dB, `Drivers of the ${band} level`)}` +
+      `${driversTable(r.drivers.fv_deviation, `Drivers of the F–v deviation (${crit.direction} at ${fmt(crit.speed, 2)} m/s)`)}</div>`;
+    histogram($("#mc-level"), r.levels_dB.map((row) => row[r.band]), `level ${band} [dB re baseline]`, r.vibration_target_dB);
+    histogram($("#mc-margin"), r.worst_margin, "worst F–v margin [-] (inside the band ≥ 0)", 0);
+  }
+  async function runMc() {
+    const body = {values: app.good, tolerances: tolerances(), n: Number($("#mc-n").value), seed: Number($("#mc-seed").value),
+                  duration: Number($("#mc-duration").value), band: Number($("#mc-band").value),
+                  vibration_target_db: Number($("#mc-target").value)};
+    try { await post("/api/montecarlo", body); } catch (err) { showError(err.message); return; }
+    showError("");
+    $("#mc-run").disabled = true;
+    const poll = async () => {
+      const s = await (await fetch("/api/montecarlo/status", {credentials: "same-origin"})).json();
+      $("#mc-progress").max = s.total || 1;
+      $("#mc-progress").value = s.done || 0;
+      $("#mc-status").textContent = s.state === "running" ? `${s.done} / ${s.total} parts (${s.failed} failed)` :
+        s.state === "done" ? `done: ${s.result.completed} / ${s.result.n} parts in ${s.result.wall_time_s.toFixed(1)} s` :
+        s.state === "error" ? `failed: ${s.error}` : s.state;
+      document.body.dataset.mc = s.state;
+      if (s.state === "running") { setTimeout(poll, 250); return; }
+      $("#mc-run").disabled = false;
+      if (s.state === "done") { app.mc = s.result; drawMc(s.result); }
+      if (s.state === "error") showError("Monte Carlo: " + s.error);
+    };
+    poll();
+  }
+
+  // ------------------------------------------------------------------ start
+  async function start() {
+    const q = new URLSearchParams(location.search);
+    if (q.has("token")) history.replaceState(null, "", location.pathname);  // kept in a cookie, not in the address
+    const info = await (await fetch("/api/info", {credentials: "same-origin"})).json();
+    app.controls = info.controls; app.baseline = info.baseline; app.g0 = info.g0;
+    $("#setname").textContent = `baseline: ${info.params_file || "parameter set " + info.parameter_set} · files go to ${info.workdir}`;
+    $("#mc-band").innerHTML = info.bands.map((b, i) => `<option value="${i}" ${i === info.bands.length - 1 ? "selected" : ""}>${b}</option>`).join("");
+    $("#mc-duration").value = info.mc_default_duration;
+    buildControls(info.controls);
+    draw(info.baseline);
+    $("#psd-unit").addEventListener("change", () => app.view && drawPsd(app.view));
+    $("#reset-btn").addEventListener("click", () => {
+      app.values = {};
+      for (const c of app.controls) setDisplayed(c, c.value);
+      requestView();
+    });
+    $("#save-btn").addEventListener("click", () => keep("/api/save", {filename: $("#save-name").value},
+      (r) => { $("#keep-result").textContent = `saved ${r.path}; reproduce with: ${r.command}`; $("#keep-result").dataset.saved = r.path; }));
+    $("#export-btn").addEventListener("click", () => keep("/api/export", {filename: $("#export-name").value,
+      psd_unit: $("#psd-unit").value === "g" ? "g^2/Hz" : "(m/s^2)^2/Hz"},
+      (r) => { $("#keep-result").textContent = `exported ${r.path}`; $("#keep-result").dataset.exported = r.path; }));
+    $("#command-btn").addEventListener("click", () => keep("/api/command", {}, (r) => {
+      $("#command").value = r.command;
+      $("#command").select();
+      if (navigator.clipboard && window.isSecureContext) navigator.clipboard.writeText(r.command).catch(() => {});
+      $("#keep-result").textContent = "command copied (also selected above)";
+    }));
+    $("#mc-run").addEventListener("click", runMc);
+    document.body.dataset.ready = "1";
+  }
+  document.addEventListener("DOMContentLoaded", () => start().catch((err) => showError("page failed to start: " + err.message)));
+})();

@@ -121,7 +121,8 @@ def select_channels(available: Sequence[str], channels, where: str) -> dict[str,
         selection = {name: name for name in available if name in CHANNELS}
         if not selection:
             raise InputError(f"{where}: no channel with a canonical name ({', '.join(CHANNELS)}); the file has "
-                             f"{', '.join(available) or 'none'}; map them with channels={{canonical: name in file}}")
+                             f"{', '.join(available) or 'none'}; map them with channels={{canonical: name in file}} "
+                             "(command line: --channel CANONICAL=COLUMN[:UNIT])")
         return selection
     selection = dict(channels) if isinstance(channels, Mapping) else {name: name for name in channels}
     for name, column in selection.items():

@@ -121,6 +121,8 @@ def _parse(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
             rows = list(csv.reader(stream))
     except UnicodeDecodeError:
         raise InputError(f"{path}: unreadable: not a UTF-8 text file") from None
+    except csv.Error as exc:  # a NUL byte, an over-long field, a stray quote or line break
+        raise InputError(f"{path}: unreadable CSV: {exc}") from None
     rows = [row for row in rows if row]
     if len(rows) < 3:
         raise InputError(f"{path}: empty file (need a header and at least two data rows)")

@@ -114,7 +114,7 @@ def _block(lines, position, separator, path, what):
         if key == END:
             return fields, index + 1
         if key:
-            fields[key] = parts[1] if len(parts) == 2 else separator.join(parts[1:])
+            fields[key] = parts[1] if len(parts) > 1 else ""
             fields.setdefault("_rows", {})[key] = parts
     raise InputError(f"{path}: {what} without its {END} line")
 

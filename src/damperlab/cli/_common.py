@@ -175,3 +175,47 @@ def replayed_channel(args: argparse.Namespace, measurement) -> str:
     if warning:
         print(f"warning: {warning}", file=sys.stderr)
     return name
+
+
+def add_measurement_options(parser: argparse.ArgumentParser, *, drive: bool = False) -> None:
+    """``--channel CANONICAL=COLUMN[:UNIT]`` (repeatable), ``--csv-delimiter``, ``--csv-decimal``
+    and, with ``drive``, ``--drive-channel``: how a measurement file is read."""
+    group = parser.add_argument_group("reading measurement files")
+    group.add_argument("--channel", metavar="CANONICAL=COLUMN[:UNIT]", action="append", default=[],
+                       help="map a column of the file to a channel, with its unit if the file has none, e.g. "
+                            "--channel rod_acceleration='acceleration:g' (repeatable; then only mapped channels "
+                            "are read; canonical: command_displacement, tube_displacement, rod_acceleration, "
+                            "load_cell_force, damper_force, stroke, temperature)")
+    group.add_argument("--csv-delimiter", choices=("comma", "semicolon", "tab"),
+                       help="CSV column delimiter (default: detected)")
+    group.add_argument("--csv-decimal", choices=("point", "comma"), help="CSV decimal separator (default: detected)")
+    if drive:
+        group.add_argument("--drive-channel", choices=("command_displacement", "tube_displacement"),
+                           help="channel replayed as the displacement command (default: command_displacement, "
+                                "else tube_displacement with a warning)")
+
+
+def read_measurement_from_args(args: argparse.Namespace, path):
+    """Read ``path`` as ``--channel``/``--csv-*`` say and print which column became which channel."""
+    from ..measurement import read_measurement
+    from ..measurement.mapping import describe, parse_channel_specs
+
+    channels, units = parse_channel_specs(args.channel)
+    delimiter = {"comma": ",", "semicolon": ";", "tab": "\t"}.get(args.csv_delimiter)
+    decimal = {"point": ".", "comma": ","}.get(args.csv_decimal)
+    measurement = read_measurement(path, channels=channels, units=units, csv_delimiter=delimiter,
+                                   csv_decimal=decimal)
+    print(describe(measurement))
+    return measurement
+
+
+def replayed_channel(args: argparse.Namespace, measurement) -> str:
+    """The channel replayed as the drive (``--drive-channel`` or the default), printed; warns on stderr
+    when the measured tube displacement stands in for the servo command."""
+    from ..measurement.mapping import drive_channel
+
+    name, warning = drive_channel(measurement, getattr(args, "drive_channel", None))
+    print(f"drive: {name} replayed as the displacement command")
+    if warning:
+        print(f"warning: {warning}", file=sys.stderr)
+    return name

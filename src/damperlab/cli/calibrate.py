@@ -14,9 +14,9 @@ from ..calibration import METHODS, calibrate
 from ..calibration.free import FreeParameter
 from ..calibration.uncertainty import COVARIANCES
 from ..errors import InputError
-from ..measurement import read_measurement
 from ..spectra import white_noise_psd
-from ._common import add_parameter_options, output_dir, parameters_from_args
+from ._common import (add_measurement_options, add_parameter_options, output_dir, parameters_from_args,
+                      read_measurement_from_args, replayed_channel)
 from .synthesize import parse_assignments
 
 
@@ -26,7 +26,8 @@ def register(subparsers) -> None:
         "calibrate", help="calibrate the model to a measured (or synthetic) rod-acceleration spectrum",
         description=__doc__.splitlines()[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--measurement", metavar="FILE", required=True,
-                        help="measurement file (CSV, MAT, HDF5, netCDF, TDMS, RPC-III)")
+                        help="measurement file (CSV, MAT, HDF5, netCDF, TDMS, RPC-III, LVM, MDF4, UFF 58); "
+                             "map its columns with --channel")
     parser.add_argument("--free", metavar="PATH[:LO:HI[:log]]", action="append", default=[],
                         help="free parameter with bounds, e.g. damper.topmount.damping:0.5:50 or "
                              "rig.actuator.leakage_area:1e-13:1e-9:log; a bare Table 3 path takes its Table 3 "
@@ -54,6 +55,7 @@ def register(subparsers) -> None:
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_parameter_options(parser)
+    add_measurement_options(parser, drive=True)
     parser.set_defaults(func=run)
 
 
@@ -79,7 +81,8 @@ def run(args: argparse.Namespace) -> int:
         bar.set_postfix_str(f"best cost {best_cost:.4g}", refresh=False)
         bar.update(evaluations - bar.n)
 
-    measurement = read_measurement(args.measurement)
+    measurement = read_measurement_from_args(args, args.measurement)
+    drive_channel = replayed_channel(args, measurement)
     noise_floor = args.noise_floor
     if args.noise_rms is not None:
         if args.noise_floor:
@@ -89,7 +92,8 @@ def run(args: argparse.Namespace) -> int:
         result = calibrate(measurement, params, free, args.method, tuple(args.band), start=start,
                            multistart=args.multistart, seed=args.seed, discard=args.discard,
                            max_iterations=args.max_iterations, covariance=args.covariance, workers=args.workers,
-                           noise_floor=noise_floor, progress=progress if bar is not None else None)
+                           noise_floor=noise_floor, drive_channel=drive_channel,
+                           progress=progress if bar is not None else None)
     finally:
         if bar is not None:
             bar.close()

@@ -16,6 +16,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from .errors import InputError
+from .parameters.schema import MAX_SAMPLES, check_number, plausible_range
 from .physics._jit import jit
 
 
@@ -64,6 +65,14 @@ class Drive(abc.ABC):
         t0, dt, x, v : float, float, ndarray, ndarray
             Start time [s], step [s], displacement [m] and velocity [m/s] samples.
         """
+        if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
+            raise InputError(f"{type(self).__name__}: sample rate must be a positive number [Hz], got {rate!r}")
+        if not (isinstance(settle, (int, float)) and math.isfinite(settle) and settle >= 0):
+            raise InputError(f"{type(self).__name__}: settle time must be a number >= 0 [s], got {settle!r}")
+        samples = (settle + self.duration) * rate
+        if samples > MAX_SAMPLES:
+            raise InputError(f"{type(self).__name__}: ({settle!r} s settling + {self.duration!r} s) at {rate!r} Hz is "
+                             f"{samples:.4g} samples, more than the {MAX_SAMPLES:.0e} a run may hold")
         dt = 1.0 / rate
         n_settle = int(round(settle * rate))
         n_window = int(round(self.duration * rate))
@@ -115,10 +124,22 @@ class RandomDrive(Drive):
     periodic: bool = field(default=True, init=False, repr=False)
 
     def __post_init__(self):
-        lo, hi = self.band
-        if not (self.duration > 0 and 0 <= lo < hi and self.rms > 0):
-            raise InputError(f"RandomDrive: need duration > 0, 0 <= band[0] < band[1], rms > 0; got "
-                             f"duration={self.duration!r}, band={self.band!r}, rms={self.rms!r}")
+        try:
+            lo, hi = self.band
+        except (TypeError, ValueError):
+            raise InputError(f"RandomDrive: band must be (low, high) [Hz], got {self.band!r:.60}") from None
+        for name, value, row in (("duration", self.duration, "duration"), ("band[0]", lo, "band_low"),
+                                 ("band[1]", hi, "band_high"), ("rms", self.rms, "drive_rms")):
+            check_number(f"RandomDrive {name}", value, "s" if name == "duration" else "m" if name == "rms" else "Hz",
+                         plausible_range("Test", row))
+        s_low, s_high, why = plausible_range("Test", "seed")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or not s_low <= self.seed <= s_high:
+            raise InputError(f"RandomDrive: seed must be an integer from {s_low} to {s_high}, got {self.seed!r:.60}")
+        if not lo < hi:
+            raise InputError(f"RandomDrive: need band[0] < band[1], got band={self.band!r}")
+        if hi * self.duration > MAX_SAMPLES / 2:  # a grid carrying these bins would exceed MAX_SAMPLES
+            raise InputError(f"RandomDrive: band up to {hi!r} Hz over {self.duration!r} s has {hi * self.duration:.4g} "
+                             f"frequency lines, more than a run of {MAX_SAMPLES:.0e} samples can carry")
         k = np.arange(int(math.floor(hi * self.duration)) + 1)
         k = k[(k >= max(1, math.ceil(lo * self.duration))) & (k / self.duration <= hi)]
         if len(k) == 0:
@@ -196,9 +217,15 @@ class SineDrive(Drive):
     periodic: bool = field(default=True, init=False, repr=False)
 
     def __post_init__(self):
-        if not (self.amplitude > 0 and self.frequency > 0 and int(self.cycles) >= 1):
-            raise InputError(f"SineDrive: need amplitude > 0, frequency > 0, cycles >= 1; got amplitude="
-                             f"{self.amplitude!r}, frequency={self.frequency!r}, cycles={self.cycles!r}")
+        check_number("SineDrive amplitude", self.amplitude, "m", plausible_range("SineDrive", "amplitude"))
+        check_number("SineDrive frequency", self.frequency, "Hz", plausible_range("SineDrive", "frequency"))
+        low, high, why = plausible_range("SineDrive", "cycles")
+        if isinstance(self.cycles, bool) or not isinstance(self.cycles, (int, np.integer)) or not low <= self.cycles <= high:
+            raise InputError(f"SineDrive: cycles must be an integer from {low} to {high} ({why}), got {self.cycles!r:.60}")
+        longest = plausible_range("Test", "duration")[1]
+        if self.cycles / self.frequency > longest:
+            raise InputError(f"SineDrive: {self.cycles} cycles at {self.frequency!r} Hz last {self.cycles / self.frequency:.4g} s, "
+                             f"more than {longest:g} s")
 
     @property
     def duration(self) -> float:  # type: ignore[override]
@@ -245,6 +272,9 @@ class ReplayDrive(Drive):
             i = int(np.argmax(np.diff(t) <= 0))
             raise InputError(f"ReplayDrive: time is not strictly increasing at sample {i + 1} "
                              f"({t[i + 1]!r} s after {t[i]!r} s)")
+        longest = plausible_range("Test", "duration")[1]
+        if t[-1] - t[0] > longest:
+            raise InputError(f"ReplayDrive: the signal lasts {t[-1] - t[0]:.4g} s, more than {longest:g} s")
         object.__setattr__(self, "_spline", CubicSpline(t - t[0], x))
         object.__setattr__(self, "_duration", float(t[-1] - t[0]))
 

@@ -11,12 +11,10 @@ of two columns; they are converted to SI here. A unit that would convert nothing
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import difflib
 import functools
 import hashlib
-import math
 import tomllib
 import types
 import typing
@@ -25,16 +23,17 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
-from .. import units
 from .._files import write_text
 from ..errors import InputError, ParameterError
-from .quantities import as_float, to_si
+from .derived import derive
+from .quantities import to_si
 from .schema import (MAX_NAME_LENGTH, MAX_SOURCE_LENGTH, Damper, ParametricValve, Parameters, ValveTable, Valves,
                      check_text)
+from .valve_io import VALVE_EDGE_KEYS as _VALVE_EDGE_KEYS
+from .valve_io import VALVE_KINDS as _VALVE_KINDS
+from .valve_io import convert_valve_units, read_valve_csv
 
 DEFAULT_SET = "czop_wszolek"
-_VALVE_KINDS = {"table": ValveTable, "parametric": ParametricValve}
-_VALVE_EDGE_KEYS = {"pressure_unit", "flow_unit", "csv"}
 _WRAPPER_KEYS = {"value", "source", "unit"}
 MAX_FILE_BYTES = 16 * 2 ** 20  # a parameter file with five 10,000-point valve tables is ~2 MB
 
@@ -148,102 +147,6 @@ def _build_valve(data: Mapping[str, Any], path: str, origin: str) -> Any:
     return _build(_VALVE_KINDS[kind], data, path, origin)
 
 
-def _convert_valve_units(section: dict[str, Any], path: str, origin: str, base_dir: Path | None,
-                         with_unit: set[str]) -> None:
-    """Turn edge-only keys of a valve section (units, csv file) into SI values, in place.
-
-    ``pressure_unit`` applies to the section's pressures (and per-pascal gradients), ``flow_unit``
-    to its flows; a unit that applies to no value given, or to a value with a unit of its own,
-    is refused, and so are units beside a ``csv`` file (its header states them).
-    """
-    where = f"{origin}: {path}"
-    given = {key: section.pop(key) for key in ("pressure_unit", "flow_unit") if key in section}
-    if "csv" in section:
-        csv_file = section.pop("csv")
-        if given:
-            raise ParameterError(f"{where}csv: the CSV header states the units; remove {' and '.join(given)}")
-        if "delta_p" in section or "flow" in section:
-            raise ParameterError(f"{where}csv: give either a csv file or delta_p and flow, not both")
-        if not isinstance(csv_file, str) or not csv_file.strip():
-            raise ParameterError(f"{where}csv: expected a file name, got {csv_file!r:.60}")
-        csv_path = Path(csv_file)
-        if base_dir is not None and not csv_path.is_absolute():
-            csv_path = base_dir / csv_path
-        dp, q = read_valve_csv(csv_path)
-        section["delta_p"], section["flow"] = dp, q
-    kind = section.get("kind", "table")
-    cls = _VALVE_KINDS.get(kind) if isinstance(kind, str) else None
-    if not given or cls is None:
-        return  # nothing to convert (a bad kind is reported by _build_valve)
-    factors = {key: units.factor("pressure" if key == "pressure_unit" else "flow", unit, where + key)
-               for key, unit in given.items()}
-    used = dict.fromkeys(given, 0)
-    for f in dataclasses.fields(cls):
-        si = f.metadata.get("unit", f.metadata.get("unit_array"))
-        key, power = {"Pa": ("pressure_unit", 1), "m^2/Pa": ("pressure_unit", -1), "m^3/s": ("flow_unit", 1)}.get(
-            si, (None, 0))
-        if key not in given or f.name not in section:
-            continue
-        if path + f.name in with_unit:
-            raise ParameterError(f"{where}{f.name} has a unit of its own; remove it or {key}")
-        fac = factors[key] ** power
-        value = section[f.name]
-        if isinstance(value, list):
-            section[f.name] = [as_float(v, f"{where}{f.name}[{i}]", si) * fac for i, v in enumerate(value)]
-        else:
-            section[f.name] = as_float(value, where + f.name, si) * fac
-        used[key] += 1
-    for key, count in used.items():
-        if not count:
-            names = [f.name for f in dataclasses.fields(cls)
-                     if f.metadata.get("unit", f.metadata.get("unit_array")) in
-                     (("Pa", "m^2/Pa") if key == "pressure_unit" else ("m^3/s",))]
-            raise ParameterError(f"{where}{key} = {given[key]!r:.40} applies to no value given here (a {kind} valve's "
-                                 f"{key.split('_')[0]} values: {', '.join(names) or 'none'})")
-
-
-def read_valve_csv(path: str | Path) -> tuple[list[float], list[float]]:
-    """Read a valve characteristic from CSV, converting to SI.
-
-    The file has a header row with two columns ``delta_p [unit]`` and ``flow [unit]``
-    (e.g. ``delta_p [bar],flow [l/min]``); further rows are the points.
-
-    Returns
-    -------
-    delta_p, flow : list of float
-        Pressure drop [Pa] and flow [m^3/s].
-    """
-    path = Path(path)
-    try:
-        with path.open(newline="") as fh:
-            rows = [r for r in csv.reader(fh) if r and any(c.strip() for c in r)]
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read valve table ({exc.strerror})") from None
-    if len(rows) < 3:
-        raise InputError(f"{path}: a valve table needs a header and at least 2 rows, got {len(rows)} rows")
-    header = [h.strip() for h in rows[0]]
-    factors = []
-    for name, kind in zip(("delta_p", "flow"), ("pressure", "flow")):
-        match = [h for h in header if h.split("[")[0].strip() == name]
-        if not match:
-            raise InputError(f"{path}: missing column {name!r} (header: {header})")
-        h = match[0]
-        if "[" not in h or not h.endswith("]"):
-            raise InputError(f"{path}: column {h!r} must state its unit as '{name} [unit]'")
-        factors.append((header.index(h), units.factor(kind, h.split("[", 1)[1][:-1], f"{path}: column {h!r}")))
-    columns: list[list[float]] = [[], []]
-    for line, row in enumerate(rows[1:], start=2):
-        for j, (col, fac) in enumerate(factors):
-            try:
-                value = float(row[col])
-            except (ValueError, IndexError):
-                raise InputError(f"{path}: line {line}, column {header[col]!r}: not a number: {row[col:col + 1]}") from None
-            if not math.isfinite(value):
-                raise InputError(f"{path}: line {line}, column {header[col]!r}: value {value!r} is not finite")
-            columns[j].append(value * fac)
-    return columns[0], columns[1]
-
-
 def _strip_sources(data: Any, path: str, sources: dict[str, str], origin: str, base_dir: Path | None,
                    with_unit: set[str] | None = None) -> Any:
     """Remove ``{value, source, unit}`` wrappers, record sources, convert units to SI."""
@@ -266,7 +169,7 @@ def _strip_sources(data: Any, path: str, sources: dict[str, str], origin: str, b
         out = {k: _strip_sources(v, f"{path}.{k}" if path else k, sources, origin, base_dir, with_unit)
                for k, v in data.items()}
         if path.startswith("damper.valves.") and path.count(".") == 2:
-            _convert_valve_units(out, path + ".", origin, base_dir, with_unit)
+            convert_valve_units(out, path + ".", origin, base_dir, with_unit)
         return out
     if path:
         sources[path] = origin
@@ -344,6 +247,10 @@ def parameters_from_dict(data: Mapping[str, Any], *, base: Parameters | None = N
             merged_sources[leaf] = base.sources[leaf]
         elif not leaf.endswith(".kind"):
             merged_sources[leaf] = origin
+    try:
+        derive(params)  # the parts fit together: oil fills the chambers and leaves room for the gas
+    except ParameterError as exc:
+        raise ParameterError(f"{origin}: {exc}") from None
     return dataclasses.replace(params, name=set_name or base.name, sources=merged_sources)
 
 

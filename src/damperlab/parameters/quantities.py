@@ -75,7 +75,10 @@ def as_float(value: Any, where: str, si_unit: str) -> float:
     try:
         return float(value)
     except OverflowError:
-        digits = int(value.bit_length() * math.log10(2)) + 1
+        try:
+            digits = len(str(abs(value)))
+        except ValueError:  # beyond Python's 4300-digit limit of int → str
+            digits = int(value.bit_length() * math.log10(2))
         raise ParameterError(f"{where}: an integer of about {digits} digits is too large [{si_unit}]") from None
 
 

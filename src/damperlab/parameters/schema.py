@@ -83,6 +83,10 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "Test.band_high": (1e-2, 1e5, "below the Nyquist frequency of any rate"),
     "Test.drive_rms": (1e-7, 0.1, "0.1 um, a rig's resolution, to 10 cm rms, beyond a damper's stroke"),
     "Test.seed": (0, 2 ** 63 - 1, "TOML integers are 64-bit signed"),
+    # drives built from options (damperlab.drives); a RandomDrive uses the Test rows
+    "SineDrive.amplitude": (1e-7, 1.0, "0.1 um to 1 m of stroke amplitude"),
+    "SineDrive.frequency": (1e-3, 1e4, "one cycle in 17 min to 10 kHz"),
+    "SineDrive.cycles": (1, 10 ** 6, "a million cycles is a durability test, not an F-v point"),
 }
 
 # (settle_time + duration) * output_rate at most: a simulation keeps ~0.7 kB per output sample

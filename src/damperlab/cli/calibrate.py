@@ -15,9 +15,16 @@ from ..calibration.free import FreeParameter
 from ..calibration.uncertainty import COVARIANCES
 from ..errors import InputError
 from ..spectra import white_noise_psd
-from ._common import (add_measurement_options, add_parameter_options, output_dir, parameters_from_args,
-                      read_measurement_from_args, replayed_channel)
+from ._common import (add_measurement_options, add_output_options, add_parameter_options, output_dir,
+                      parameters_from_args, parse_band, read_measurement_from_args, replayed_channel)
 from .synthesize import parse_assignments
+
+
+def band_from_args(items: list[str]) -> tuple[float, float]:
+    """``--band LOW:HIGH`` (or the deprecated ``--band LOW HIGH``) as (low, high) [Hz]."""
+    text = ":".join(items) if len(items) == 2 and ":" not in "".join(items) else " ".join(items)
+    low, high, _ = parse_band(text, weight=False)
+    return low, high
 
 
 def register(subparsers) -> None:
@@ -39,8 +46,8 @@ def register(subparsers) -> None:
     parser.add_argument("--multistart", type=int, default=1, metavar="N",
                         help="number of starts (the first is the given start, the others a Latin hypercube)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the multi-start sample")
-    parser.add_argument("--band", type=float, nargs=2, default=(0.0, 500.0), metavar=("LOW", "HIGH"),
-                        help="frequency band of the residual [Hz]")
+    parser.add_argument("--band", nargs="+", default=["0:500"], metavar="LOW:HIGH",
+                        help="frequency band of the residual [Hz] (the old form '--band LOW HIGH' still works)")
     parser.add_argument("--discard", type=float, default=0.5, metavar="S",
                         help="initial time left out of the spectra [s]")
     parser.add_argument("--noise-floor", type=float, default=0.0, metavar="PSD",
@@ -51,9 +58,7 @@ def register(subparsers) -> None:
     parser.add_argument("--covariance", choices=COVARIANCES, default="robust",
                         help="covariance of the estimate: HC3 sandwich (robust) or sigma^2 (J'J)^-1 (classical)")
     parser.add_argument("--workers", type=int, metavar="N", help="processes for the Jacobian (default min(2, cores))")
-    parser.add_argument("--out", metavar="DIR", default="calibration", help="output folder")
-    parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_output_options(parser, "calibration")
     add_parameter_options(parser)
     add_measurement_options(parser, drive=True)
     parser.set_defaults(func=run)
@@ -89,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
             raise InputError("give --noise-floor or --noise-rms, not both")
         noise_floor = white_noise_psd(args.noise_rms, measurement.sample_rate)
     try:
-        result = calibrate(measurement, params, free, args.method, tuple(args.band), start=start,
+        result = calibrate(measurement, params, free, args.method, band_from_args(args.band), start=start,
                            multistart=args.multistart, seed=args.seed, discard=args.discard,
                            max_iterations=args.max_iterations, covariance=args.covariance, workers=args.workers,
                            noise_floor=noise_floor, drive_channel=drive_channel,

@@ -16,13 +16,13 @@ import time
 from ..drives import RandomDrive
 from ..parameters import default_parameters, save_parameters
 from ..tracking import tracking_response
-from ._common import output_dir, write_json
+from ._common import add_output_options, output_dir, write_json
 from .simulate import run_simulation
 
 
 def register(sub) -> None:
     parser = sub.add_parser("demo", help="run the main job on the embedded defaults into demo-output/")
-    parser.add_argument("--out", default="demo-output", metavar="DIR", help="output folder (default demo-output)")
+    add_output_options(parser, "demo-output")
     parser.set_defaults(func=run)
 
 
@@ -33,7 +33,7 @@ def _steps(out):
     measurement = out / "calibration" / "synthetic_measurement.nc"
     return [
         ("virtual rig: a synthetic measurement at hidden 'true' Table 3 values, with sensor noise",
-         ["synthesize", "--out", str(measurement), "--noise", "0.01", "--seed", "1",
+         ["synthesize", "--out", str(measurement), "--noise-rms", "0.01", "--seed", "1",
           *[a for path, value in truth.items() for a in ("--truth", f"{path}={value}")]]),
         ("calibration from the paper's Table 3 values: Levenberg-Marquardt vs gradient descent vs Nelder-Mead "
          "(the virtual accelerometer's noise floor, 0.01 m/s^2 rms, as from its datasheet)",
@@ -47,13 +47,24 @@ def _steps(out):
     ]
 
 
+def _passed_on(argv: list[str], args) -> list[str]:
+    """The step's command line with the demo's --force, --no-progress and --no-figures."""
+    extra = [flag for flag, on in (("--force", args.force), ("--no-progress", args.no_progress),
+                                   ("--no-figures", args.no_figures)) if on]
+    if argv[0] == "sensitivity":  # a study resumes: no --force
+        extra = [flag for flag in extra if flag != "--force"]
+    if argv[0] == "synthesize":  # writes no figures
+        extra = [flag for flag in extra if flag != "--no-figures"]
+    return [*argv, *extra]
+
+
 def _announce(title: str) -> float:
     print(f"== {title}", file=sys.stderr)
     return time.perf_counter()
 
 
 def run(args) -> int:
-    from ..plotting.simulation import TRACKING_FREQUENCIES, plot_tracking
+    from ..plotting.simulation import TRACKING_FREQUENCIES
     from . import main
 
     out = output_dir(args.out)
@@ -63,9 +74,13 @@ def run(args) -> int:
 
     start = _announce("simulation of the paper's 0-30 Hz random test (10 s at 2 kHz)")
     sim_dir = output_dir(out / "simulate")
-    sim = run_simulation(params, RandomDrive.from_test(params.test), sim_dir, check_accuracy=True)
+    sim = run_simulation(params, RandomDrive.from_test(params.test), sim_dir, check_accuracy=True,
+                         quiet=args.no_progress, figures=not args.no_figures)
     response = tracking_response(sim["result"], TRACKING_FREQUENCIES)
-    plot_tracking(response, sim_dir / "tracking.png")
+    if not args.no_figures:
+        from ..plotting.simulation import plot_tracking
+
+        plot_tracking(response, sim_dir / "tracking.png")
     write_json(sim_dir / "tracking.json", {k: v.tolist() for k, v in response.items()})
     s = sim["summary"]
     commands.append(f"damperlab simulate --check-accuracy --out {sim_dir}")
@@ -75,6 +90,7 @@ def run(args) -> int:
           f"({time.perf_counter() - start:.1f} s with the check and figures) -> {sim_dir}")
 
     for title, argv in _steps(out):
+        argv = _passed_on(argv, args)
         start = _announce(title)
         code = main(argv)
         commands.append("damperlab " + " ".join(argv))

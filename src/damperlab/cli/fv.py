@@ -34,8 +34,10 @@ def register(subparsers) -> None:
     parser.add_argument("--fit", action="store_true", help="fit the model to the measured F-v (needs --measurement)")
     parser.add_argument("--free", default=",".join(DEFAULT_FREE), metavar="NAMES",
                         help=f"comma-separated parameters to fit: {', '.join(ALIASES)}")
-    parser.add_argument("--relative-tolerance", type=float, default=0.1, metavar="FRACTION",
-                        help="tolerance band where the target gives none, as a fraction of the force")
+    parser.add_argument("--tolerance", "--relative-tolerance", dest="tolerance", type=float, default=0.1,
+                        metavar="FRACTION",
+                        help="relative F-v tolerance where the target gives none, as a fraction of the force "
+                             "(--relative-tolerance: deprecated spelling)")
     parser.add_argument("--convention", choices=CONVENTIONS, default=REBOUND_POSITIVE,
                         help="sign convention of every output")
     parser.add_argument("--discard-cycles", type=int, default=1, metavar="N",
@@ -43,6 +45,7 @@ def register(subparsers) -> None:
     parser.add_argument("--window", type=int, metavar="SAMPLES",
                         help="Savitzky-Golay window of the measured velocity (default: a tenth of the period)")
     parser.add_argument("--out", metavar="DIR", default="fv", help="output folder")
+    parser.add_argument("--force", action="store_true", help="write into a non-empty output folder")
     parser.add_argument("--svg", action="store_true", help="write SVG figures as well as PNG")
     parser.add_argument("--no-figures", action="store_true", help="skip the figures")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -66,9 +69,9 @@ def run(args: argparse.Namespace) -> int:
     print(result.summary())
     target = None
     if args.target:
-        target = load_target(args.target, relative_tolerance=args.relative_tolerance)
+        target = load_target(args.target, relative_tolerance=args.tolerance)
     elif args.fit:
-        target = FVTarget.from_result(result, relative_tolerance=args.relative_tolerance)
+        target = FVTarget.from_result(result, relative_tolerance=args.tolerance)
     fit = None
     if target is not None:
         free = [name.strip() for name in args.free.split(",") if name.strip()]

@@ -12,7 +12,8 @@ from ..executor import make_executor
 from ..fv import fv_from_model, load_target
 from ..parameters import save_parameters
 from ..simulation import simulate
-from ._common import add_parameter_options, output_dir, parameters_from_args, write_json
+from .._files import save_figure
+from ._common import add_output_options, add_parameter_options, output_dir, parameters_from_args, write_json
 
 
 def register(sub) -> None:
@@ -31,7 +32,7 @@ def register(sub) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the search (default 0)")
     parser.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler tcp://host:port or local:N")
     parser.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: all cores)")
-    parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    add_output_options(parser, "optimize")
     parser.set_defaults(func=run)
 
 
@@ -50,9 +51,6 @@ def _number(text: str, option: str, whole: str) -> float:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..plotting.design import convergence, pareto, psd_before_after
-    from ..plotting.fv import fv_curve
-
     params = parameters_from_args(args)
     factors = {}
     for item in args.factor:
@@ -71,15 +69,20 @@ def run(args: argparse.Namespace) -> int:
                            weights=weights or None, target=target, relative_tolerance=args.tolerance)
     with executor:
         result = optimize_design(problem, executor, seed=args.seed, population=args.population,
-                                 iterations=args.iterations)
+                                 iterations=args.iterations, progress=not args.no_progress)
     summary = result.to_dict()
     write_json(out / "optimize.json", summary)
     best = result.best_parameters()
     save_parameters(best, out / "optimised.toml")
-    psd_before_after(simulate(params, problem.drive), simulate(best, problem.drive), problem.bands, out / "psd.png")
-    pareto(summary, out / "pareto.png")
-    convergence(summary, out / "convergence.png")
-    fv_curve(fv_from_model(best, problem.programme), problem.target).savefig(out / "fv_optimised.png", dpi=110)
+    if not args.no_figures:
+        from ..plotting.design import convergence, pareto, psd_before_after
+        from ..plotting.fv import fv_curve
+
+        psd_before_after(simulate(params, problem.drive), simulate(best, problem.drive), problem.bands,
+                         out / "psd.png")
+        pareto(summary, out / "pareto.png")
+        convergence(summary, out / "convergence.png")
+        save_figure(fv_curve(fv_from_model(best, problem.programme), problem.target), out / "fv_optimised.png", dpi=110)
     change = ", ".join(f"{b[0]:.0f}-{b[1]:.0f} Hz {c:+.2f} dB" for b, c in zip(problem.bands, summary["change_dB"]))
     print(f"optimised design {best.name!r}: band rms change {change} (negative = less vibration); F-v margin "
           f"{summary['fv_margin_optimised']:.2f} ({'inside' if summary['inside_band'] else 'OUTSIDE'} the band); "

@@ -20,6 +20,7 @@ def register(subparsers) -> None:
     parser.add_argument("dirs", nargs="+", metavar="DIR", help="output folder(s) to report on")
     parser.add_argument("--out", default="report.html", metavar="FILE", help="HTML file to write (default report.html)")
     parser.add_argument("--title", help="title of the report (default 'damperlab report')")
+    parser.add_argument("--force", action="store_true", help="overwrite an existing report file")
     parser.set_defaults(func=run)
 
 

@@ -14,7 +14,7 @@ from ..drives import RandomDrive
 from ..errors import InputError
 from ..parameters import replace
 from ..synthesize import DISCREPANCIES, synthesize, write_measurement
-from ._common import add_parameter_options, output_dir, parameters_from_args, progress_bar
+from ._common import add_output_options, add_parameter_options, output_dir, parameters_from_args, progress_bar
 
 
 def register(subparsers) -> None:
@@ -22,16 +22,16 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "synthesize", help="write a synthetic (virtual-rig) measurement at chosen true parameter values",
         description=__doc__.splitlines()[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("--out", metavar="FILE", required=True, help="measurement file to write (.csv or .nc)")
+    add_output_options(parser, "measurement.nc", what="file", figures=False)
     parser.add_argument("--truth", metavar="PATH=VALUE", action="append", default=[],
                         help="true value of a parameter, recorded in the file, e.g. "
                              "--truth damper.topmount.damping=20 (repeatable)")
-    parser.add_argument("--noise", type=float, default=0.01, metavar="RMS",
-                        help="rms of white Gaussian noise added to the rod acceleration [m/s^2]")
+    parser.add_argument("--noise-rms", "--noise", dest="noise_rms", type=float, default=0.01, metavar="RMS",
+                        help="rms of white Gaussian sensor noise added to the rod acceleration [m/s^2] "
+                             "(--noise: deprecated spelling)")
     parser.add_argument("--discrepancy", choices=sorted(DISCREPANCIES),
                         help="model discrepancy of the virtual rig (see damperlab.synthesize)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_parameter_options(parser)
     parser.set_defaults(func=run)
 
@@ -61,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         update, close = progress_bar("damperlab synthesize")
     try:
-        measurement = synthesize(params, RandomDrive.from_test(params.test), noise=args.noise,
+        measurement = synthesize(params, RandomDrive.from_test(params.test), noise=args.noise_rms,
                                  discrepancy=args.discrepancy, seed=args.seed, truth_paths=list(truth),
                                  progress=update)
     finally:
@@ -72,5 +72,5 @@ def run(args: argparse.Namespace) -> int:
     values = ", ".join(f"{k} = {v:g}" for k, v in measurement.metadata["truth"].items())
     extra = f", discrepancy {args.discrepancy}" if args.discrepancy else ""
     print(f"wrote {path}: synthetic test of {measurement.duration:g} s at {measurement.sample_rate:g} Hz, "
-          f"noise {args.noise:g} m/s^2 rms{extra}; truth: {values}")
+          f"noise {args.noise_rms:g} m/s^2 rms{extra}; truth: {values}")
     return 0

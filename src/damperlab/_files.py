@@ -175,6 +175,7 @@ class OutputFolder:
         root = self.roots[0]
         if root.exists() and not root.is_dir():
             raise InputError(f"--out {self.path}: exists and is not a folder")
+        self.created = not root.exists()
         try:
             root.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
@@ -190,6 +191,10 @@ class OutputFolder:
 
     def __exit__(self, exc_type, exc, tb) -> None:
         _STACK.remove(self)
+        if exc_type is not None and not self.written:  # refused before writing: leave no trace
+            if self.created and not any(self.roots[0].iterdir()):
+                self.roots[0].rmdir()
+            return
         status = "complete" if exc_type is None else f"incomplete ({exc_type.__name__})"
         self.write_manifest(status)
 

@@ -17,7 +17,8 @@ from ..fv import (CONVENTIONS, PRESETS, REBOUND_POSITIVE, FVTarget, fit_fv, fv_f
                   load_programme, load_target)
 from ..fv.fit import ALIASES, DEFAULT_FREE
 from ..parameters import save_parameters
-from ._common import add_parameter_options, output_dir, parameters_from_args, progress_bar
+from ._common import (add_measurement_options, add_parameter_options, output_dir, parameters_from_args,
+                      progress_bar, read_measurement_from_args)
 
 
 def register(subparsers) -> None:
@@ -50,6 +51,7 @@ def register(subparsers) -> None:
     parser.add_argument("--no-figures", action="store_true", help="skip the figures")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_parameter_options(parser)
+    add_measurement_options(parser)
     parser.set_defaults(func=run)
 
 
@@ -61,7 +63,8 @@ def run(args: argparse.Namespace) -> int:
     out = output_dir(args.out)
     programme = load_programme(args.programme) if args.programme else None
     if args.measurement:
-        result = fv_from_measurement(args.measurement, convention=args.convention,
+        measurements = [read_measurement_from_args(args, path) for path in args.measurement]
+        result = fv_from_measurement(measurements, convention=args.convention,
                                      discard_cycles=args.discard_cycles, window=args.window)
     else:
         result = fv_from_model(params, programme or "default", convention=args.convention)

@@ -26,6 +26,7 @@ process and exit when it dies, so a killed study leaves no orphan workers.
 from __future__ import annotations
 
 import collections
+import dataclasses
 import functools
 import os
 import pickle
@@ -267,7 +268,7 @@ class Executor:
 
     def map(self, fn: Callable[[Any], Any], tasks: Iterable[Any], *,
             on_result: Callable[[TaskOutcome], None] | None = None, progress: bool = True,
-            description: str = "tasks") -> list[TaskOutcome]:
+            description: str = "tasks", keep_values: bool = True) -> list[TaskOutcome]:
         """Run ``fn(task)`` for every task; return the outcomes in task order.
 
         Parameters
@@ -284,6 +285,9 @@ class Executor:
             the number of failed tasks.
         description : str
             Label of the progress bar.
+        keep_values : bool
+            Keep each value in the returned outcomes. False: values reach ``on_result``
+            only, so a caller that streams them elsewhere holds none in memory.
 
         Returns
         -------
@@ -304,10 +308,10 @@ class Executor:
         bar = _ProgressBar(len(tasks), description, progress)
 
         def deliver(outcome: TaskOutcome) -> None:
-            outcomes[outcome.index] = outcome
             bar.advance(outcome.ok)
             if on_result is not None:
                 on_result(outcome)
+            outcomes[outcome.index] = outcome if keep_values else dataclasses.replace(outcome, value=None)
 
         try:
             if self.kind == "serial":

@@ -16,11 +16,11 @@ from .factors import (DEFAULT_BANDS, GLOBAL_FACTORS, PAPER_FACTORS, PAPER_RANGES
 from .global_sa import GlobalDesign, GlobalResult, MorrisMethod, SobolMethod, run_global_study
 from .oat import OATResult, band_means, oat_runs, oat_weights, run_oat_study
 from .response import SimulatedPSD, describe_drive
-from .runs import Run, RunReport, evaluate_runs, load_spectra, plan_run
+from .runs import Run, RunReport, evaluate_runs, load_reduced, load_spectra, plan_run
 from .store import StudyStore, run_key
 
 __all__ = ["Band", "DEFAULT_BANDS", "Factor", "GLOBAL_FACTORS", "GlobalDesign", "GlobalResult", "MorrisMethod",
            "OATResult", "PAPER_FACTORS", "PAPER_RANGES", "PSD_SCALES", "Range", "Run", "RunReport", "SimulatedPSD",
            "SobolMethod", "StudyDefinition", "StudyStore", "band", "band_means", "describe_drive", "evaluate_runs",
-           "load_spectra", "load_study", "oat_runs", "oat_weights", "parse_bands", "plan_run", "run_global_study",
-           "run_key", "run_oat_study", "study_from_dict", "third_octave"]
+           "load_reduced", "load_spectra", "load_study", "oat_runs", "oat_weights", "parse_bands", "plan_run",
+           "run_global_study", "run_key", "run_oat_study", "study_from_dict", "third_octave"]

@@ -29,7 +29,7 @@ from ..simulation import package_version
 from ..spectra import band_rms
 from ._output import json_attr, read_netcdf, write_csv, write_json, write_netcdf
 from .factors import Factor
-from .runs import RunReport, evaluate_runs, load_spectra, plan_run
+from .runs import RunReport, evaluate_runs, load_reduced, plan_run
 from .store import StudyStore
 
 if TYPE_CHECKING:
@@ -416,9 +416,8 @@ def run_global_study(definition: "StudyDefinition", parameters: Parameters | Non
         finally:
             if own:
                 executor.close()
-        f, psd = load_spectra(runs, store)
-    bands = definition.bands
-    rms = band_rms(f, psd, [(b.low, b.high) for b in bands])
+        edges = [(b.low, b.high) for b in definition.bands]  # band rms read run by run: memory flat in N
+        rms = load_reduced(runs, store, lambda f, psd: band_rms(f, psd, edges), len(edges))
     indices = design.analyze(x, rms)
     return GlobalResult(_dataset(definition, design, params, response, x, rms, indices, report), report)
 

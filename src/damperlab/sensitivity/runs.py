@@ -249,7 +249,7 @@ def evaluate_runs(runs: Sequence[Run], response, executor: Executor, store: Stud
     restarts = executor.restarts
     if todo:
         executor.map(functools.partial(_evaluate, response, base), [(run.label, run.changes) for run in todo],
-                     on_result=persist, progress=progress, description=description)
+                     on_result=persist, progress=progress, description=description, keep_values=False)
     failures = [record for record in (store.failure(run.key) for run in unique) if record is not None]
     return RunReport(len(unique), len(todo), reused, len(failures), failures, retried, recovered,
                      executor.restarts - restarts)
@@ -307,3 +307,46 @@ def load_spectra(runs: Sequence[Run], store: StudyStore) -> tuple[np.ndarray, np
         if row is not None:
             psd[i] = row
     return frequency, psd
+
+
+def load_reduced(runs: Sequence[Run], store: StudyStore, reduce: Callable[[np.ndarray, np.ndarray], Any],
+                 width: int) -> np.ndarray:
+    """``reduce(frequency, psd)`` of every run, read one run at a time (nothing N x frequency held).
+
+    Parameters
+    ----------
+    runs : sequence of Run
+        The runs, in the order of the rows returned.
+    store : StudyStore
+        Where their results are.
+    reduce : callable
+        ``reduce(frequency [Hz], psd) -> array of width values`` (e.g. band rms).
+    width : int
+        Number of values per run.
+
+    Returns
+    -------
+    ndarray
+        Shape ``(len(runs), width)``; NaN rows for runs without a result.
+
+    Raises
+    ------
+    SimulationError
+        If no run has a result.
+    InputError
+        If two runs disagree on the frequency grid.
+    """
+    out = np.full((len(runs), width), np.nan)
+    frequency = None
+    for i, run in enumerate(runs):
+        if run.key not in store:
+            continue
+        arrays, _ = store.load(run.key)
+        if frequency is None:
+            frequency = arrays["frequency"]
+        elif arrays["frequency"].shape != frequency.shape or not np.allclose(arrays["frequency"], frequency):
+            raise InputError(f"run {run.label!r} has a different frequency grid from the others")
+        out[i] = reduce(frequency, arrays["psd"])
+    if frequency is None:
+        raise SimulationError(f"no run of the study has a result: all {len(runs)} failed (see {store.root / 'failures'})")
+    return out

@@ -5,10 +5,12 @@ STAMP := $(VENV)/.installed-stamp
 
 .PHONY: demo test bench clean
 
-$(STAMP): pyproject.toml
+# constraints.txt pins the versions known to work (the lower bounds in pyproject.toml are not tested)
+$(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
+	@echo "== installing pip, then damperlab with all extras and its pinned dependencies into $(VENV)"
 	$(VENV)/bin/python -m pip install --quiet --upgrade pip
-	$(VENV)/bin/python -m pip install --quiet -e ".[all,test]"
+	$(VENV)/bin/python -m pip install --progress-bar on -c constraints.txt -e ".[all,test]"
 	touch $(STAMP)
 
 demo: $(STAMP)

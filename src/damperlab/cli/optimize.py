@@ -13,7 +13,8 @@ from ..fv import fv_from_model, load_target
 from ..parameters import save_parameters
 from ..simulation import simulate
 from .._files import save_figure
-from ._common import add_output_options, add_parameter_options, output_dir, parameters_from_args, write_json
+from ._common import (add_output_options, add_parameter_options, output_dir, parameters_from_args, parse_band,
+                      write_json)
 
 
 def register(sub) -> None:
@@ -58,9 +59,9 @@ def run(args: argparse.Namespace) -> int:
         factors[path] = (_number(lo, "--factor", item), _number(hi, "--factor", item))
     bands, weights = [], []
     for item in args.band:
-        parts = _split(item, "--band", (2, 3))
-        bands.append((_number(parts[0], "--band", item), _number(parts[1], "--band", item)))
-        weights.append(_number(parts[2], "--band", item) if len(parts) == 3 else 1.0)
+        low, high, weight = parse_band(item)
+        bands.append((low, high))
+        weights.append(weight)
     target = load_target(args.target, relative_tolerance=args.tolerance) if args.target else None
     executor = make_executor(args.scheduler, args.workers)
     out = output_dir(args.out)

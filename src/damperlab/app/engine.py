@@ -8,6 +8,7 @@ per point, as the design optimisation uses) and is cached per damper design: dri
 
 from __future__ import annotations
 
+import inspect
 import math
 import threading
 import time
@@ -29,6 +30,12 @@ BANDS = tuple((b.name, b.low, b.high) for b in DEFAULT_BANDS) + (("50-500 Hz", 5
 TIME_WINDOW = (1.0, 1.5)  # [s] of the analysed window shown
 F_MAX_PSD = 1000.0  # [Hz]
 FV_CACHE_SIZE = 64
+
+
+def _simulate_options() -> dict:
+    """``simulate`` keywords of the live view: no built-in accuracy re-run where ``simulate`` has one
+    (it costs 40-50 % of a run; the settings are the benchmarked defaults)."""
+    return {"accuracy_estimate": False} if "accuracy_estimate" in inspect.signature(simulate).parameters else {}
 
 
 def fv_key(params: Parameters) -> str:
@@ -76,7 +83,7 @@ class Evaluator:
 
     def _compute(self, params: Parameters) -> dict[str, Any]:
         t0 = time.perf_counter()
-        result = simulate(params, RandomDrive.from_test(params.test))
+        result = simulate(params, RandomDrive.from_test(params.test), **_simulate_options())
         t1 = time.perf_counter()
         fv_result, cached = self.fv(params)
         t2 = time.perf_counter()

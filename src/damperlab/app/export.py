@@ -68,9 +68,12 @@ def cli_command(changes: Mapping[str, float], params_file: str | None, out: str 
 
 
 def _figures(view: Mapping[str, Any], folder: Path, psd_unit: str) -> list[tuple[Path, str]]:
-    from ..plotting._figure import new_figure
-
     import numpy as np
+    from matplotlib.figure import Figure
+
+    def new_figure(width, height):
+        fig = Figure(figsize=(width, height), layout="constrained")
+        return fig, fig.subplots()
 
     out = []
     psd = view["psd"]

@@ -23,7 +23,7 @@ from ..fv import FVTarget, compare_to_target, fv_from_model
 from ..parameters import Parameters, flatten, replace
 from ..simulation import simulate
 from ..spectra import band_rms, welch_psd
-from .engine import BANDS, FV_PROGRAMME
+from .engine import BANDS, FV_PROGRAMME, _simulate_options
 
 DISTRIBUTIONS = ("normal", "uniform")
 MAX_RUNS = 5000
@@ -65,7 +65,7 @@ def part_response(params: Parameters, target: FVTarget, duration: float | None, 
     drive = RandomDrive.from_test(part.test)
     if duration is not None:
         drive = RandomDrive(duration=duration, rms=drive.rms, band=drive.band, seed=drive.seed)
-    acc = simulate(part, drive)["rod_acceleration"]
+    acc = simulate(part, drive, **_simulate_options())["rod_acceleration"]
     f, psd = welch_psd(acc, part.test.output_rate)
     rows = [r for r in compare_to_target(fv_from_model(part, FV_PROGRAMME), target) if r["direction"] != "gas"]
     return {"band_rms": [float(v) for v in band_rms(f, psd, [(lo, hi) for _, lo, hi in BANDS])],

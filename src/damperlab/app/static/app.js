@@ -132,6 +132,8 @@
     plot($("#fv"), {xlabel: "peak velocity [m/s] (rebound +)", ylabel: "peak force [N] (rebound +)", series});
     const w = v.fv.worst, check = $("#fv-check");
     check.className = "check " + (v.fv.inside ? "ok" : "bad");
+    check.dataset.margin = String(v.fv.worst_margin);
+    check.dataset.inside = v.fv.inside ? "1" : "0";
     check.textContent = (v.fv.inside ? "Inside the ±10 % band" : "OUTSIDE the ±10 % band") +
       ` — worst margin ${fmt(100 * v.fv.worst_margin, 3)} % of the tolerance (${fmt(w.margin_N, 3)} N, ${w.direction} at ${fmt(w.speed, 2)} m/s)` +
       (v.fv.cached ? " · F–v from cache" : "");
@@ -302,6 +304,7 @@
     try { await post("/api/montecarlo", body); } catch (err) { showError(err.message); return; }
     showError("");
     $("#mc-run").disabled = true;
+    app.mcSeen = [];
     const poll = async () => {
       const s = await (await fetch("/api/montecarlo/status", {credentials: "same-origin"})).json();
       $("#mc-progress").max = s.total || 1;
@@ -310,6 +313,7 @@
         s.state === "done" ? `done: ${s.result.completed} / ${s.result.n} parts in ${s.result.wall_time_s.toFixed(1)} s` :
         s.state === "error" ? `failed: ${s.error}` : s.state;
       document.body.dataset.mc = s.state;
+      app.mcSeen.push([s.state, s.done || 0, s.total || 0]);
       if (s.state === "running") { setTimeout(poll, 250); return; }
       $("#mc-run").disabled = false;
       if (s.state === "done") { app.mc = s.result; drawMc(s.result); }

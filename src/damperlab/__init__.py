@@ -11,7 +11,7 @@ The public API::
 import sys
 import types
 
-from .errors import DamperlabError, InputError, ParameterError, SimulationError
+from .errors import AccuracyWarning, DamperlabError, InputError, ParameterError, SimulationError
 
 # The rest is imported on first use (PEP 562), so ``damperlab --version`` and ``import
 # damperlab.errors`` do not load numpy, scipy, numba and xarray.
@@ -24,7 +24,7 @@ _LAZY = {
     "calibrate": "calibration", "synthesize": "synthesize", "write_measurement": "synthesize",
 }
 
-__all__ = ["DamperlabError", "InputError", "ParameterError", "SimulationError", *_LAZY]
+__all__ = ["AccuracyWarning", "DamperlabError", "InputError", "ParameterError", "SimulationError", *_LAZY]
 
 
 def __getattr__(name: str):

@@ -83,7 +83,7 @@ class DesignProblem:
         The margin is 1 − max |deviation| / tolerance over the F–v points: ≥ 0 inside the band.
         """
         params = self.design(x)
-        acc = simulate(params, self.drive)["rod_acceleration"]
+        acc = simulate(params, self.drive, accuracy_estimate=False)["rod_acceleration"]  # as a study's runs
         f, psd = welch_psd(acc, params.test.output_rate)
         rms = band_rms(f, psd, self.bands)
         reference = np.asarray(self.nominal["band_rms"]) if self.nominal else rms

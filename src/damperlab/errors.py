@@ -35,3 +35,7 @@ class SimulationError(DamperlabError, RuntimeError):
     def __init__(self, message: str, time: float | None = None):
         super().__init__(message)
         self.time = time
+
+
+class AccuracyWarning(UserWarning):
+    """A simulation whose estimated solver error exceeds the stated accuracy (0.05 dB)."""

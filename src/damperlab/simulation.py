@@ -3,18 +3,23 @@
 from __future__ import annotations
 
 import functools
+import warnings
 import time as _time
 from importlib.metadata import PackageNotFoundError, version
 
 import numpy as np
 
 from .drives import Drive, RandomDrive
-from .errors import InputError, SimulationError
+from .errors import AccuracyWarning, InputError, SimulationError
 from .model import N_STATES, SIGNAL_NAMES, SIGNALS, compile_parameters, equilibrium_state
 from .parameters import Parameters, default_parameters, parameter_hash
 from .result import SimulationResult
 from .solver import DEFAULT_METHOD, STATUS_MESSAGES, integrate
 
+ACCURACY_WINDOW = 2.0  # length of the window integrated again for the accuracy estimate [s]
+ACCURACY_MIN_SAMPLES = 512  # one Welch segment of the preset
+ACCURACY_LIMIT_DB = 0.05  # the accuracy the README claims (log-PSD, max over the Welch bins to 500 Hz)
+RICHARDSON = 8.0 / 7.0  # error of the run from its difference to one with half the step, order 3
 CHUNK_SECONDS = 1.0  # the integration runs in chunks of this length (progress, fixed so results never depend on it)
 
 
@@ -28,7 +33,7 @@ def package_version() -> str:
 
 def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *, output_rate: float | None = None,
              settle_time: float | None = None, substeps: int = 5, newton_tol: float = 1e-4,
-             method: str = DEFAULT_METHOD, progress=None) -> SimulationResult:
+             method: str = DEFAULT_METHOD, accuracy_estimate: bool = True, progress=None) -> SimulationResult:
     """Simulate the damper on the servo-hydraulic tester.
 
     Parameters
@@ -50,6 +55,14 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
     method : str
         Integrator: ``"sdirk3"`` (default; three stages, L-stable) or ``"sdirk2"`` (two stages,
         A-stable, 1.2–1.5× faster, about four times the error; see ``benchmarks/simulate.py``).
+    accuracy_estimate : bool
+        Estimate the solver's rod-acceleration PSD error (default): the first two seconds of
+        the window are integrated again with twice the substeps and a tenth of the Newton
+        tolerance from the same state, and the log-PSD difference (0–500 Hz, Richardson
+        factor 8/7 for an order-3 method) is stored as ``attrs["psd_error_estimate_dB"]``;
+        above :data:`ACCURACY_LIMIT_DB` an :class:`AccuracyWarning` is issued and
+        ``attrs["accuracy_warning"]`` says so. Costs about 40–50 % of a 10 s run; on the paper's
+        test the estimate (0.023 dB) lies above the error against a 4× finer run (0.015 dB).
     progress : callable, optional
         Called as ``progress(done, total)`` in simulated seconds after each chunk.
 
@@ -82,6 +95,7 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
     pieces = []
     total = n_settle + n_window
     done = 0
+    y_window = y.copy()
     compile_time = _warm_up(model, y, grid, -n_settle / rate, rate, substeps, newton_tol, method)
     loop_start = _time.perf_counter()
     if progress is not None:  # compiled (or loaded from numba's cache): the integration starts now
@@ -96,6 +110,8 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
         if done >= n_settle:
             pieces.append(sig)
         done += n
+        if done == n_settle:
+            y_window = y.copy()
         if progress is not None:
             progress(done / rate, total / rate)
     signals = np.concatenate([p.T for p in pieces], axis=1) if pieces else np.empty((len(SIGNAL_NAMES), 0))
@@ -104,14 +120,42 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
         j, i = np.argwhere(bad)[0]
         raise SimulationError(f"signal {SIGNAL_NAMES[j]} is not finite at t = {i / rate:.5f} s", time=i / rate)
     elapsed = _time.perf_counter() - loop_start
+    accuracy = (_estimate_accuracy(model, y_window, grid, rate, signals, substeps, newton_tol, method)
+                if accuracy_estimate else {})
     attrs = {"drive": type(drive).__name__, "drive_settings": drive_settings(drive), "output_rate": rate,
              "settle_time": n_settle / rate, "substeps": substeps, "newton_tol": newton_tol,
              "solver": f"{method} fixed step (numba)", "run_time": elapsed,
              "setup_time": loop_start - start - compile_time, "compile_time": compile_time,
              "parameter_hash": parameter_hash(params), "damperlab_version": package_version(),
-             "n_states": N_STATES}
+             "n_states": N_STATES, **accuracy}
     return SimulationResult(np.arange(n_window) / rate, {name: signals[i].copy() for i, name in
                                                           enumerate(SIGNAL_NAMES)}, dict(SIGNALS), params, attrs)
+
+
+def _estimate_accuracy(model, y_window, grid, rate, signals, substeps, newton_tol, method) -> dict:
+    """The built-in solver-error estimate of ``simulate`` (see its ``accuracy_estimate``)."""
+    from .spectra import psd_difference_db
+
+    n = min(int(round(ACCURACY_WINDOW * rate)), signals.shape[1])
+    if n < ACCURACY_MIN_SAMPLES:
+        return {"psd_error_estimate_dB": float("nan"),
+                "accuracy_note": f"not estimated: window shorter than {ACCURACY_MIN_SAMPLES} samples"}
+    start = _time.perf_counter()
+    status, _, fine = integrate(model, y_window.copy(), grid, 0.0, n, rate, substeps=2 * substeps,
+                                newton_tol=0.1 * newton_tol, method=method)
+    acc = SIGNAL_NAMES.index("rod_acceleration")
+    if status != 0 or not np.all(np.isfinite(fine[:, acc])):
+        estimate = float("inf")
+    else:
+        estimate = RICHARDSON * psd_difference_db(signals[acc, :n], fine[:, acc], rate, min(500.0, 0.5 * rate))
+    out = {"psd_error_estimate_dB": estimate, "accuracy_check_time": _time.perf_counter() - start}
+    if not estimate <= ACCURACY_LIMIT_DB:
+        message = (f"the solver's estimated rod-acceleration PSD error is {estimate:.3g} dB, above "
+                   f"{ACCURACY_LIMIT_DB} dB: the result may not meet the stated accuracy; rerun with more substeps "
+                   f"(now {substeps}) or check with damperlab.solver_error")
+        out["accuracy_warning"] = message
+        warnings.warn(message, AccuracyWarning, stacklevel=3)
+    return out
 
 
 def _warm_up(model, y, grid, t_start, rate, substeps, newton_tol, method) -> float:

@@ -106,7 +106,9 @@ class SimulatedPSD:
 
     def __call__(self, parameters: Parameters) -> dict[str, np.ndarray]:
         """Simulate and return ``frequency`` [Hz] and ``psd`` [(unit)^2/Hz] of the signal."""
-        result = simulate(parameters, self.drive, substeps=self.substeps)
+        # a study's many runs skip simulate()'s per-run accuracy estimate (40-50 % of a run): the envelope
+        # benchmark (benchmarks/envelope.py) measures the error over such variations of the nominal set
+        result = simulate(parameters, self.drive, substeps=self.substeps, accuracy_estimate=False)
         f, psd = welch_psd(result[self.signal], fs=result.sample_rate, nperseg=self.nperseg,
                            window=self.window, overlap=self.overlap)
         return {"frequency": f, "psd": psd}

@@ -1,5 +1,8 @@
 """The HTML report: sections present exactly when their inputs exist, self-contained, offline.
 
+(The story the report tells — summary first, verdicts, overlays, size — is tested in
+``test_report_story.py`` on a real demo-like run.)
+
 Built from a real (1 s) ``damperlab simulate`` run plus stand-in output folders of the other
 commands (their JSON file and small PNGs), laid out like a ``demo-output`` folder.
 """
@@ -25,8 +28,8 @@ from damperlab.report import build_report
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 CHROMIUM = Path("/usr/bin/chromium")
-ALL_SECTIONS = ["sec-parameters", "sec-simulate", "sec-calibrate", "sec-sensitivity", "sec-fv", "sec-optimize",
-                "sec-provenance"]
+ALL_SECTIONS = ["sec-summary", "sec-simulate", "sec-calibrate", "sec-sensitivity", "sec-fv", "sec-optimize",
+                "sec-parameters", "sec-provenance", "sec-data"]
 REFERENCE_ATTRIBUTES = {"src", "href", "srcset", "action", "formaction", "data", "poster", "background", "cite",
                         "xlink:href", "ping", "manifest", "longdesc", "usemap"}
 
@@ -110,10 +113,13 @@ def make_fv(folder: Path) -> None:
 def make_optimisation(folder: Path) -> None:
     folder.mkdir()
     write_json(folder / "optimize.json", {
-        "objective": "band rms", "seed": 11,
-        "improvement": [{"band": "50-500 Hz", "before": 3.1, "after": 2.2, "change_dB": -2.98}],
-        "fv_margin": [{"velocity": 0.26, "margin": 0.04}, {"velocity": 1.0, "margin": 0.02}],
-        "design": {"damper.topmount.stiffness": {"nominal": 1.9e5, "optimum": 1.6e5}}})
+        "objective": "band rms", "seed": 11, "bands_Hz": [[50.0, 500.0]], "change_dB": [-2.98],
+        "band_rms_nominal_m_s2": [3.1], "band_rms_optimised_m_s2": [2.2], "objective_dB": -2.98,
+        "fv_margin_nominal": 1.0, "fv_margin_optimised": 0.04, "evaluations": 9,
+        "fv_points": [{"point": 0, "direction": "rebound", "speed": 0.26, "force": 1040.0, "target_force": 1000.0,
+                       "tolerance": 100.0, "normalised": 0.4, "inside": True}],
+        "factors": {"damper.topmount.stiffness": {"nominal": 1.9e5, "optimised": 1.6e5, "bounds": [1.3e5, 2.5e5],
+                                                  "unit": "N/m"}}})
     write_json(folder / "notes.json", {"workers": 2, "seed": 12})
     write_png(folder / "optimize_improvement.png", (160, 160, 20))
 
@@ -192,6 +198,11 @@ def decoded_images(page: Page) -> list[bytes]:
     return out
 
 
+def _png_size(data: bytes) -> tuple[int, int]:
+    assert data.startswith(PNG_SIGNATURE)
+    return struct.unpack(">II", data[16:24])
+
+
 def rows_starting(page: Page, first: str) -> list:
     """``(cells, classes)`` of every table row whose first cell is ``first``."""
     return [(cells, classes) for cells, classes in page.rows if cells and cells[0] == first]
@@ -203,16 +214,15 @@ def test_every_section_whose_inputs_exist_is_present(full_report):
     page = parse(full_report)
     assert page.sections == ALL_SECTIONS  # each once, in this order
     text = " ".join(page.text)
-    for topic in ("Measured vs model PSD before and after calibration", "Time-domain overlay",
-                  "Method comparison and convergence", "Confidence intervals and correlation",
-                  "Pareto charts and contributor map", "F–v curves and peak forces", "Work diagrams",
-                  "Improvement per band", "F–v margin", "Changed design values", "Command lines", "Seeds"):
+    for topic in ("Estimates with 95 % intervals", "Method comparison", "Parameter correlation at the estimate",
+                  "Main contributors per band", "Peak forces per point", "Fit against the target", "Design changes",
+                  "Band rms change", "F–v points of the optimised design", "Command lines", "Seeds"):
         assert topic in text, topic
 
 
 def test_sections_without_inputs_are_left_out(simulate_dir, tmp_path):
     out = build_report([simulate_dir], tmp_path / "r.html")
-    assert parse(out).sections == ["sec-parameters", "sec-simulate", "sec-provenance"]
+    assert parse(out).sections == ["sec-summary", "sec-simulate", "sec-parameters", "sec-provenance", "sec-data"]
 
 
 def test_every_figure_is_embedded_as_its_png(demo_dir, full_report):
@@ -220,7 +230,7 @@ def test_every_figure_is_embedded_as_its_png(demo_dir, full_report):
     images = decoded_images(page)
     pngs = [p for p in sorted(demo_dir.rglob("*.png")) if p.read_bytes().startswith(PNG_SIGNATURE)]
     assert len(pngs) == 2 + 4 + 2 + 2 + 1  # simulate (psd, time) and the stand-ins; broken.png is no PNG
-    assert sorted(images) == sorted(p.read_bytes() for p in pngs)  # each file once, byte for byte
+    assert sorted(_png_size(i) for i in images) == sorted(_png_size(p.read_bytes()) for p in pngs)  # each once
     assert "broken.png: not a PNG file, left out" in " ".join(page.text)
 
 
@@ -252,22 +262,23 @@ def test_parameters_show_sources_and_changes(full_report):
 def test_key_tables_of_the_results(full_report):
     page = parse(full_report)
     headers = {tuple(cells) for cells, _ in page.rows}
-    assert ("method", "cost", "iterations", "evaluations", "status") in headers  # method comparison
-    assert ("name", "estimate", "lower", "upper", "identifiable") in headers  # confidence intervals
+    rows = [cells for cells, _ in page.rows]
+    assert ("method", "iterations", "evaluations", "cost", "status") in headers  # method comparison
+    assert ("parameter", "unit", "start", "estimate", "95 % lower", "95 % upper", "identifiable") in headers
+    assert ["damper.friction.max_force", "—", "28", "20", "36", "yes"] in rows  # no start; estimate, 95 % interval
+    assert ("topmount.damping", "friction.max_force") in headers  # correlation indexed by parameter names
+    assert ["friction.max_force", "-0.41", "1"] in rows
+    assert ["0-30 Hz", "topmount stiffness (+0.61)", "topmount damping (-0.22)"] in rows  # contributors per band
+    assert ("point (nominal velocity [m/s])", "rebound force [N]", "compression force [N]") in headers  # F–v peaks
+    assert ["0.26", "980", "-380"] in rows
+    assert ["50–500", "3.1", "2.2", "-2.98"] in rows  # optimisation: band rms change, one sign (negative = less)
+    assert ["0.26", "1000", "100", "985", "yes"] in rows  # fit.json beside fv.json
+    text = " ".join(page.text)
+    # the folded data of every folder: every JSON file, long series summarised rather than printed
     assert ("index", "values.damper.topmount.damping", "values.damper.friction.max_force", "cost", "evaluations",
             "elapsed") in headers  # convergence history: nested values flattened into columns
-    text = " ".join(page.text)
-    assert "30 rows" in text  # the 30-iteration history is folded
-    assert "257 values, 0 … 998.4" in text  # long spectra summarised, not tabulated
-    assert ["damper.friction.max_force", "28", "20", "36", "true"] in [cells for cells, _ in page.rows]
-    assert ["1", "1", "-0.41"] in [cells for cells, _ in page.rows]  # correlation matrix
-    assert ("factor", "label", "weight", "share") in headers  # contributors per band
-    assert ("nominal_velocity [m/s]", "rebound_force [N]", "compression_force [N]") in headers  # F–v peaks
-    assert ["0.26", "980", "-380"] in [cells for cells, _ in page.rows]
-    assert ("band", "before", "after", "change_dB") in headers  # optimisation improvement
-    assert ["0.26", "1000", "100", "985", "true"] in [cells for cells, _ in page.rows]  # fit.json beside fv.json
-    assert "From fit.json" in " ".join(page.text) and "Other JSON files: notes.json" in " ".join(page.text)
-    assert "loop_force (point, phase)" in " ".join(page.text)
+    assert "30 rows" in text and "257 values, 0 … 998.4" in text
+    assert "notes.json" in text and "fit.json" in text and "loop_force (point, phase)" in text
 
 
 def test_provenance_block(full_report):

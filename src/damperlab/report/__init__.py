@@ -1,5 +1,5 @@
-"""The HTML report: one offline file collecting what simulate, calibrate, sensitivity, fv and
-optimize wrote.
+"""The HTML report: one offline file telling what simulate, calibrate, sensitivity, fv and
+optimize found — summary and verdicts first, then named tables and figures.
 
 ::
 

@@ -1,4 +1,9 @@
-"""``build_report``: one self-contained HTML file from the output folders of damperlab commands."""
+"""``build_report``: one self-contained HTML file from the output folders of damperlab commands.
+
+The page is rendered from Jinja2 templates (``report/templates``): a summary first (what was
+run, key numbers, verdicts), then a section per kind of output with named, numbered tables
+and figures, the parameter sets, provenance, and the folded data of every folder.
+"""
 
 from __future__ import annotations
 
@@ -8,24 +13,41 @@ from typing import Iterable, Sequence
 
 from .._files import write_text
 from ..errors import InputError
+from ..simulation import package_version
+from .blocks import Figures, Numbering
 from .collect import find_outputs, find_parameter_sets
-from .html import page
-from .sections import KIND_SECTIONS, SECTION_ORDER, output_section, parameter_section, provenance_section
+from .images import BUDGET, fit_budget
+from .runs import fv_section, simulate_section
+from .sections import SECTION_ORDER, data_section, parameter_section, provenance_section
+from .story import Story
+from .studies import calibrate_section, optimize_section, sensitivity_section
 
 DEFAULT_TITLE = "damperlab report"
+BUILDERS = {"simulate": simulate_section, "calibrate": calibrate_section, "sensitivity": sensitivity_section,
+            "fv": fv_section, "optimize": optimize_section}
+
+
+def _environment():
+    try:
+        import jinja2
+    except ImportError:  # pragma: no cover - jinja2 is a core dependency
+        raise InputError("the report needs jinja2 (pip install jinja2)") from None
+    return jinja2.Environment(loader=jinja2.PackageLoader("damperlab.report", "templates"),
+                              autoescape=jinja2.select_autoescape(default=True, default_for_string=True),
+                              trim_blocks=True, lstrip_blocks=True, undefined=jinja2.StrictUndefined)
 
 
 def build_report(dirs: Iterable[str | Path], out_path: str | Path, *, title: str | None = None,
-                 command_lines: Sequence[str] | None = None) -> Path:
+                 command_lines: Sequence[str] | None = None, image_budget: int = BUDGET) -> Path:
     """Write one offline HTML report of the outputs found in ``dirs``.
 
     Each folder may be an output folder of ``damperlab simulate``, ``calibrate``,
     ``sensitivity``, ``fv`` or ``optimize`` (recognised by its JSON file, see
     :data:`damperlab.report.collect.KIND_FILES`) or hold such folders up to two levels
-    down. The report has a section per kind found, the parameter sets (from ``*.toml``
-    files and ``result.nc``) with their sources and the values changed from the paper's
-    set, and a provenance block. Figures (every PNG of an output folder) are embedded as
-    base64 data URIs and the style is inline: the file needs nothing else to render.
+    down. Several folders of one kind share one section: their key numbers side by side and
+    their PSDs, tracking, F–v curves or Pareto fronts overlaid. Figures are embedded as
+    compressed PNG data URIs (all together within ``image_budget`` bytes where possible) and
+    the style is inline: the file needs nothing else to render.
 
     Parameters
     ----------
@@ -37,6 +59,8 @@ def build_report(dirs: Iterable[str | Path], out_path: str | Path, *, title: str
         Title of the page (default ``"damperlab report"``).
     command_lines : sequence of str, optional
         Command lines to list in the provenance block (e.g. the one that built the report).
+    image_budget : int
+        Bytes of PNG data the figures should fit in together (default 560 kB, about 750 kB as base64).
 
     Returns
     -------
@@ -55,21 +79,29 @@ def build_report(dirs: Iterable[str | Path], out_path: str | Path, *, title: str
     outputs = sorted(find_outputs(dirs), key=lambda o: SECTION_ORDER.index(o.kind))  # stable: folder order kept
     sets, skipped = find_parameter_sets(dirs, outputs)
     created = datetime.now().astimezone()
-    title = title or DEFAULT_TITLE
-    body, toc = [], []
+    story = Story()
+    sections = [BUILDERS[kind](folders, story) for kind in SECTION_ORDER
+                if (folders := [o for o in outputs if o.kind == kind])]
+    left_out = [item for o in outputs for item in o.extra.pop("_skipped", [])]
+    if left_out:
+        story.verdict("figures", "warn", "; ".join(left_out))
     if sets or skipped:
-        body.append(parameter_section(sets, skipped))
-        toc.append(("sec-parameters", "Parameters"))
-    for kind in SECTION_ORDER:
-        folders = [o for o in outputs if o.kind == kind]
-        if folders:
-            body.append(output_section(kind, folders))
-            toc.append((f"sec-{kind}", KIND_SECTIONS[kind].title))
-    body.append(provenance_section(outputs, sets, list(command_lines or ()), created))
-    toc.append(("sec-provenance", "Provenance"))
+        sections.append(parameter_section(sets, skipped))
+    sections.append(provenance_section(outputs, sets, list(command_lines or ()), created, story))
+    sections.append(data_section(outputs))
+    Numbering(sections)
+    pictures = [p for s in sections for part in s.parts for b in part.blocks if isinstance(b, Figures)
+                for p in b.pictures]
+    fit_budget(pictures, image_budget)
+    title = title or DEFAULT_TITLE
     subtitle = [f"{len(outputs)} output folder(s): " + ", ".join(o.label for o in outputs),
-                f"Written {created:%Y-%m-%d %H:%M} (self-contained: figures embedded, nothing fetched)"]
-    return _write_atomically(Path(out_path), page(title, subtitle, toc, "".join(body)))
+                f"Written {created:%Y-%m-%d %H:%M} by damperlab {package_version()} "
+                "(self-contained: figures embedded, nothing fetched)"]
+    toc = [("sec-summary", "Summary")] + [(s.ident, s.title) for s in sections]
+    html = _environment().get_template("report.html.j2").render(
+        title=title, subtitle=subtitle, toc=toc, story=story, sections=sections, version=package_version(),
+        created=f"{created:%Y-%m-%d %H:%M %z}")
+    return _write_atomically(Path(out_path), html)
 
 
 def _write_atomically(path: Path, text: str) -> Path:

@@ -1,10 +1,8 @@
-"""The report's sections: parameters, one per kind of output, and provenance.
+"""The report's general sections: parameters, provenance, and the folded data of every folder.
 
-Each kind of output folder is shown by topics (:data:`KIND_SECTIONS`): a topic collects the
-entries of the folder's JSON file whose top-level key, the other JSON files whose name, and
-the figures whose file name match its patterns; what no topic claims is shown under
-"Settings and results" (JSON entries), "Other JSON files" (folded) and "Further figures"
-(PNG), so nothing a command writes is left out of the report.
+The sections of each kind of output are in :mod:`.runs` (simulation, F–v) and
+:mod:`.studies` (calibration, sensitivity, optimisation). :func:`data_section` keeps every
+JSON file of every folder in the report, folded, so nothing a command writes is left out.
 """
 
 from __future__ import annotations
@@ -12,61 +10,18 @@ from __future__ import annotations
 import math
 import platform
 import re
-from dataclasses import dataclass
 from datetime import datetime
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
-from ..errors import ParameterError
-from ..parameters import default_parameters, field_info, flatten
+from ..errors import InputError, ParameterError
+from ..parameters import default_parameters, field_info, flatten, load_parameters, parameter_hash
 from ..simulation import package_version
+from .blocks import Details, Folded, Items, Part, Section, Table, Text
 from .collect import OutputFolder, ParameterSet
-from .html import esc, figures, format_value, heading, is_scalar_list, note, table
+from .html import format_value, heading, is_scalar_list
 from .jsonview import view
 
 
-@dataclass(frozen=True)
-class Topic:
-    """A subsection: JSON keys and figure names (regular expressions, case-insensitive)."""
-
-    title: str
-    keys: str = r"(?!)"
-    figures: str = r"(?!)"
-
-
-@dataclass(frozen=True)
-class KindSection:
-    """How one kind of output folder is shown."""
-
-    title: str
-    topics: tuple[Topic, ...] = ()
-
-
-KIND_SECTIONS = {
-    "simulate": KindSection("Simulation", (Topic("Time signals and spectra", figures=r"."),)),
-    "calibrate": KindSection("Calibration", (
-        Topic("Measured vs model PSD before and after calibration", r"psd|spectr|before|after", r"psd|spectr"),
-        Topic("Time-domain overlay", r"time|overlay", r"time|overlay"),
-        Topic("Method comparison and convergence", r"method|compar|converg|histor|optimi[sz]|evaluation|start",
-              r"method|compar|converg"),
-        Topic("Confidence intervals and correlation", r"confiden|interval|uncertain|correl|covarian|std",
-              r"correl|confiden|covarian|interval"),
-    )),
-    "sensitivity": KindSection("Sensitivity", (
-        Topic("Pareto charts and contributor map", r"ranges|bands|contributor|ranking", r"pareto|map"),
-        Topic("Spectra and tornado charts", figures=r"psd|tornado"),
-        Topic("Global indices", r"indices", r"global|indices"),
-    )),
-    "fv": KindSection("Force–velocity characterisation", (
-        Topic("Work diagrams", r"work|energy|loop", r"work|energy|displacement"),
-        Topic("F–v curves and peak forces", r"variables|peak|point|velocit|table|fit|target|toleran", r"."),
-    )),
-    "optimize": KindSection("Design optimisation", (
-        Topic("Improvement per band", r"improv|band|objective|db", r"improv|band|objective|psd"),
-        Topic("F–v margin", r"margin|fv|constraint", r"margin|fv"),
-        Topic("Changed design values", r"design|change|factor|value|best", r"design|factor"),
-        Topic("Pareto front", r"pareto|front", r"pareto|front"),
-    )),
-}
 SECTION_ORDER = ("simulate", "calibrate", "sensitivity", "fv", "optimize")
 PARAMETER_DIGITS = 6  # significant digits of parameter values
 
@@ -75,59 +30,16 @@ def _match(pattern: str, text: str) -> bool:
     return re.search(pattern, text, re.IGNORECASE) is not None
 
 
-def _topic_of(topics: Sequence[Topic], text: str, attribute: str) -> Topic | None:
-    return next((t for t in topics if _match(getattr(t, attribute), text)), None)
-
-
-def _split(folder: OutputFolder, topics: Sequence[Topic]) -> tuple[dict, dict, list, dict[str, tuple]]:
-    """What of ``folder`` each topic shows, and what no topic claims.
-
-    Returns ``(entries, files, figures)`` left over and, per topic title, the same triple.
-    """
-    data = folder.data if isinstance(folder.data, Mapping) else {folder.json_name: folder.data}
-    per_topic: dict[str, tuple[dict, dict, list]] = {t.title: ({}, {}, []) for t in topics}
-    rest: tuple[dict, dict, list] = ({}, {}, [])
-    for key, value in data.items():
-        topic = _topic_of(topics, key, "keys")
-        (per_topic[topic.title] if topic else rest)[0][key] = value
-    for name, value in folder.extra.items():
-        topic = _topic_of(topics, name.rsplit(".", 1)[0], "keys")
-        (per_topic[topic.title] if topic else rest)[1][name] = value
-    for path in folder.figures:
-        topic = _topic_of(topics, path.stem, "figures")
-        (per_topic[topic.title] if topic else rest)[2].append(path)
-    return (*rest, per_topic)
-
-
-def _files(files: Mapping[str, Any], level: int) -> str:
-    return "".join(heading(level, f"From {name}") + view(data, level + 1) for name, data in files.items())
-
-
-def _captions(folder: OutputFolder, paths: Iterable) -> list:
-    return [(p, f"{folder.label}/{p.name}") for p in paths]
-
-
-def output_section(kind: str, folders: Sequence[OutputFolder]) -> str:
-    """The section of all output folders of one kind."""
-    spec = KIND_SECTIONS[kind]
-    parts = [heading(2, spec.title)]
-    for folder in folders:
-        entries, files, loose, per_topic = _split(folder, spec.topics)
-        parts.append(heading(3, folder.label))
-        parts.append(note(f"From {folder.json_name}, written {folder.written:%Y-%m-%d %H:%M} UTC, "
-                          f"{len(folder.figures)} figure(s)."))
-        if entries:
-            parts.append(heading(4, "Settings and results") + view(entries, 5))
-        for topic in spec.topics:
-            topic_entries, topic_files, paths = per_topic[topic.title]
-            if topic_entries or topic_files or paths:
-                parts.append(heading(4, topic.title) + (view(topic_entries, 5) if topic_entries else "")
-                             + _files(topic_files, 5) + figures(_captions(folder, paths)))
-        if files:
-            parts.append(f"<details><summary>Other JSON files: {esc(', '.join(files))}</summary>{_files(files, 5)}</details>")
-        if loose:
-            parts.append(heading(4, "Further figures") + figures(_captions(folder, loose)))
-    return f'<section id="sec-{kind}">{"".join(parts)}</section>'
+def data_section(outputs: Sequence[OutputFolder]) -> Section:
+    """Every JSON file of every output folder, folded (nothing a command writes is left out)."""
+    parts = []
+    for o in outputs:
+        html = "".join([heading(4, o.json_name), view(o.data, 5)]
+                       + [heading(4, name) + view(data, 5) for name, data in o.extra.items() if not name.startswith("_")])
+        parts.append(Part(o.label, [Details(f"All data of {o.label} ({', '.join([o.json_name, *[n for n in o.extra if not n.startswith('_')]])})",
+                                            html)]))
+    return Section("sec-data", "Data of every output folder", [
+        "The JSON files the commands wrote, folded; long series are summarised (the files hold them in full)."], parts)
 
 
 # --------------------------------------------------------------------------- parameters
@@ -164,29 +76,30 @@ def parameter_rows(entry: ParameterSet) -> list[dict[str, Any]]:
     return rows
 
 
-def parameter_section(sets: Sequence[ParameterSet], skipped: Sequence[str]) -> str:
+def parameter_section(sets: Sequence[ParameterSet], skipped: Sequence[str]) -> Section:
     """Parameter sets with their sources; values changed from the paper's set highlighted."""
     paper = default_parameters().name
-    parts = [heading(2, "Parameters")]
+    section = Section("sec-parameters", "Parameters", [
+        f"Every parameter set found in the folders, compared with the paper's set {paper!r}."])
     for i, entry in enumerate(sets):
         rows = parameter_rows(entry)
         changed = [r for r in rows if r["changed"]]
-        parts.append(heading(3, f"Parameter set {entry.parameters.name!r} (hash {entry.hash})"))
-        parts.append(note("Found in " + ", ".join(entry.found_in) + "."))
+        blocks: list = [Text("Found in " + ", ".join(entry.found_in) + ".", "note")]
         if changed:
-            parts.append(heading(4, f"Changed relative to the paper's set {paper!r} ({len(changed)})"))
-            parts.append(table(("path", "value", "paper's value", "unit", "source"),
-                               [(r["path"], r["value"], r["paper"], r["unit"], r["source"]) for r in changed],
-                               ["changed"] * len(changed), digits=PARAMETER_DIGITS))
+            blocks.append(Table.of(f"Set {entry.parameters.name!r}: {len(changed)} value(s) changed from {paper!r}",
+                                   ("path", "value", "paper's value", "unit", "source"),
+                                   [(r["path"], r["value"], r["paper"], r["unit"], r["source"]) for r in changed],
+                                   digits=PARAMETER_DIGITS, row_classes=["changed"] * len(changed)))
         else:
-            parts.append(note(f"No value differs from the paper's set {paper!r}."))
-        full = table(("path", "value", "unit", "source"), [(r["path"], r["value"], r["unit"], r["source"]) for r in rows],
-                     ["changed" if r["changed"] else "" for r in rows], digits=PARAMETER_DIGITS)
-        parts.append(f"<details{' open' if i == 0 else ''}><summary>All {len(rows)} parameters "
-                     f"(changed values highlighted)</summary>{full}</details>")
+            blocks.append(Text(f"No value differs from the paper's set {paper!r}.", "note"))
+        full = Table.of(f"All {len(rows)} parameters of {entry.parameters.name!r}", ("path", "value", "unit", "source"),
+                        [(r["path"], r["value"], r["unit"], r["source"]) for r in rows], digits=PARAMETER_DIGITS,
+                        row_classes=["changed" if r["changed"] else "" for r in rows])
+        blocks.append(Folded(f"All {len(rows)} parameters (changed values highlighted)", [full]))
+        section.parts.append(Part(f"Parameter set {entry.parameters.name!r} (hash {entry.hash})", blocks))
     if skipped:
-        parts.append(note("Not read as parameter sets: " + "; ".join(skipped)))
-    return f'<section id="sec-parameters">{"".join(parts)}</section>'
+        section.parts.append(Part("Files not read as parameter sets", [Items(list(skipped))]))
+    return section
 
 
 # --------------------------------------------------------------------------- provenance
@@ -211,31 +124,50 @@ def _search(folder: OutputFolder, pattern: str) -> list[tuple[str, Any]]:
                                               for path, value in find_keys(data, pattern)]
 
 
+def _folder_hash(o: OutputFolder) -> tuple[str, str]:
+    """Parameter hash(es) an output records, else the hash of the TOML it wrote (and where it came from)."""
+    hashes = sorted({str(v) for _, v in _search(o, r"^parameter_hash$")})
+    if hashes:
+        return ", ".join(hashes), o.json_name
+    for path in sorted(o.path.glob("*.toml")):
+        try:
+            return parameter_hash(load_parameters(path)), path.name
+        except InputError:
+            continue
+    return "", ""
+
+
 def provenance_section(outputs: Sequence[OutputFolder], sets: Sequence[ParameterSet],
-                       command_lines: Sequence[str], created: datetime) -> str:
+                       command_lines: Sequence[str], created: datetime, story) -> Section:
     """Versions, parameter hashes, command lines, seeds and dates behind the report."""
-    general = {"report written": f"{created:%Y-%m-%d %H:%M:%S %z}".strip(),
-               "damperlab version (report)": package_version(),
-               "Python": f"{platform.python_version()} on {platform.system()} {platform.machine()}"}
-    rows = []
+    general = [("report written", f"{created:%Y-%m-%d %H:%M:%S %z}".strip()),
+               ("damperlab version (report)", package_version()),
+               ("Python", f"{platform.python_version()} on {platform.system()} {platform.machine()}")]
+    rows, incomplete = [], []
     for o in outputs:
         versions = sorted({str(v) for _, v in _search(o, r"^damperlab_version$")})
-        hashes = sorted({str(v) for _, v in _search(o, r"parameter_hash")})
-        rows.append((o.label, o.kind, f"{o.written:%Y-%m-%d %H:%M:%S} UTC", ", ".join(versions) or "—",
-                     ", ".join(hashes) or "—"))
+        digest, origin = _folder_hash(o)
+        names = sorted({str(v) for _, v in _search(o, r"^(parameter_set|optimised_parameter_set)$")})
+        rows.append((o.label, o.kind, f"{o.written:%Y-%m-%d %H:%M:%S} UTC", ", ".join(versions) or "not recorded",
+                     digest or "not recorded", origin, ", ".join(names)))
+        if not versions or not digest:
+            incomplete.append(o.label)
+    if incomplete:
+        story.verdict("provenance", "warn", "version or parameter hash not recorded by " + ", ".join(incomplete)
+                      + " (written by an older damperlab?)", "sec-provenance")
     seeds = [(o.label, path, value) for o in outputs for path, value in _search(o, r"seed")]
     seeds += [(f"parameter set {s.hash}", path, value) for s in sets
               for path, value in flatten(s.parameters).items() if _match(r"seed", path.rsplit(".", 1)[-1])]
     commands = [("report", c) for c in command_lines]
     commands += [(o.label, format_value(v)) for o in outputs for _, v in _search(o, r"^(command|argv)")]
-    parts = [heading(2, "Provenance"), table(("item", "value"), general.items()),
-             heading(3, "Outputs"), table(("folder", "kind", "written", "damperlab version", "parameter hash"), rows),
-             heading(3, "Parameter sets"),
-             table(("hash", "name", "found in"), [(s.hash, s.parameters.name, ", ".join(s.found_in)) for s in sets])
-             if sets else note("No parameter set found.")]
-    parts.append(heading(3, "Command lines"))
-    parts.append(table(("from", "command line"), commands) if commands else note("No command line recorded."))
-    parts.append(heading(3, "Seeds"))
-    parts.append(table(("folder", "entry", "seed"), seeds) if seeds else note("No seed recorded in the outputs."))
-    return f'<section id="sec-provenance">{"".join(parts)}</section>'
-
+    parts = [Part("Report", [Table.of("Report and environment", ("item", "value"), general)]),
+             Part("Outputs", [Table.of("Every input folder: version and parameter hash", (
+                 "folder", "kind", "written", "damperlab version", "parameter hash", "hash from", "parameter set"), rows)]),
+             Part("Parameter sets", [Table.of("Parameter sets found", ("hash", "name", "found in"),
+                                              [(s.hash, s.parameters.name, ", ".join(s.found_in)) for s in sets])
+                                     if sets else Text("No parameter set found.", "note")]),
+             Part("Command lines", [Table.of("Command lines", ("from", "command line"), commands) if commands
+                                    else Text("No command line recorded.", "note")]),
+             Part("Seeds", [Table.of("Seeds", ("folder", "entry", "seed"), seeds) if seeds
+                            else Text("No seed recorded in the outputs.", "note")])]
+    return Section("sec-provenance", "Provenance", [], parts)

@@ -493,3 +493,6 @@ def _cap_memory(extra: int) -> None:
     with open("/proc/self/statm") as stream:
         mapped = int(stream.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
     resource.setrlimit(resource.RLIMIT_AS, (mapped + extra, mapped + extra))
+
+
+import fuzzing_text  # noqa: E402,F401  - registers csv, csv_eu, dyno, lvm, mdf4, uff58 (needs the names above)

@@ -187,7 +187,7 @@ def test_compare_runs_all_methods_and_tabulates(truth, prior):
     measurement = synthesize(truth, dl.RandomDrive(duration=2.0, seed=5))
     result = calibrate(measurement, prior, free=FREE, method="compare", max_iterations=8)
     rows = {row["method"]: row for row in result.runs}
-    assert set(rows) == {"lm", "gd", "nm"} and set(result.histories) == {"lm", "gd", "nm"}
+    assert set(rows) == {"lm", "trf", "gd", "nm"} and set(result.histories) == {"lm", "trf", "gd", "nm"}
     for method, row in rows.items():
         assert row["evaluations"] == len(result.evaluations[method]) > 0
         assert len(result.histories[method]) == row["iterations"] + 1
@@ -195,7 +195,7 @@ def test_compare_runs_all_methods_and_tabulates(truth, prior):
     assert result.method == min(rows, key=lambda m: rows[m]["cost"])
     assert rows["lm"]["cost"] <= rows["gd"]["cost"]  # the paper: the first-order method was the worst
     table = comparison_table(result.runs)
-    assert all(word in table for word in ("lm", "gd", "nm", "Pearson r", "model runs"))
+    assert all(word in table for word in ("lm", "trf", "gd", "nm", "Pearson r", "model runs"))
 
 
 def test_multistart_runs_every_start_inside_the_bounds(truth, prior):

@@ -15,6 +15,7 @@ from .evaluation import Evaluator, ModelPool
 from .optimisers import METHODS, MethodRun, compare, run_method, start_points
 from .problem import CalibrationProblem, pearson
 from .result import CalibrationResult
+from .lackoffit import BOOTSTRAP_DRAWS, bin_correlation, lack_of_fit, noise_bootstrap
 from .uncertainty import COVARIANCES, MIN_EFFECT, parameter_uncertainty
 
 
@@ -24,8 +25,9 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
               drive_channel: str | None = None,
               workers: int | None = None, max_iterations: int | None = None, xtol: float = 1e-4,
               ftol: float = 1e-3, gtol: float = 1e-8, fd_step: float = 1e-4, substeps: int | None = None,
-              newton_tol: float = 1e-7, level: float = 0.95, covariance: str = "robust",
-              min_effect: float = MIN_EFFECT, noise_floor: float = 0.0, progress=None) -> CalibrationResult:
+              newton_tol: float = 1e-7, level: float = 0.95, covariance: str = "auto",
+              min_effect: float = MIN_EFFECT, noise_floor: float = 0.0, bootstrap_draws: int = BOOTSTRAP_DRAWS,
+              progress=None) -> CalibrationResult:
     """Adjust free parameters so that the model's rod-acceleration PSD matches the measured one.
 
     The measured displacement is replayed through the model; the residual is eq. 19, log10 of
@@ -41,9 +43,10 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
         Free parameters: :class:`FreeParameter`, ``"path"`` (Table 3 bounds), ``"path:lo:hi[:log]"``
         or ``(path, lo, hi[, transform])``. Default: the four of Table 3 (c_TM, servo-valve
         discharge coefficient and damping ratio, actuator leakage area in log10).
-    method : {"lm", "gd", "nm", "compare"}
-        Second-order, first-order or derivative-free (:mod:`damperlab.calibration.optimisers`),
-        or all three: the estimate is then the one of lowest cost.
+    method : {"lm", "trf", "gd", "nm", "compare"}
+        Second-order (Levenberg–Marquardt or trust-region reflective), first-order or
+        derivative-free (:mod:`damperlab.calibration.optimisers`), or all four: the estimate
+        is then the one of lowest cost.
     band : tuple of float
         Band of the residual [Hz] (0 Hz bin excluded).
     start : mapping, optional
@@ -72,26 +75,33 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
         Solver settings of every model run (default substeps: that of :func:`damperlab.simulate`).
     level : float
         Confidence level of the intervals.
-    covariance : {"robust", "classical"}
-        The heteroscedasticity-consistent (HC3) sandwich, or σ²(JᵀJ)⁻¹ (see
-        :mod:`~damperlab.calibration.uncertainty`: with sensor noise the classical intervals
-        are too narrow).
+    covariance : {"auto", "bootstrap", "robust", "hc3", "classical"}
+        How the intervals are made (:mod:`~damperlab.calibration.uncertainty`); ``"auto"``:
+        the noise bootstrap when ``noise_floor`` is given, else the sandwich with correlated
+        bins (``"robust"``).
     min_effect : float
         Whole-range effect on the log10 PSD [rms] below which a parameter is flagged.
     noise_floor : float
         White PSD of the accelerometer noise [(m/s^2)^2/Hz] added to the model's PSD (see
-        :class:`~damperlab.calibration.problem.CalibrationProblem`); 0: none.
+        :class:`~damperlab.calibration.problem.CalibrationProblem`); 0: none. It also sets
+        the noise level of the lack-of-fit test and of the bootstrap intervals.
+    bootstrap_draws : int
+        Noise records of the bootstrap (each one Welch PSD, no model run).
     progress : callable, optional
         ``progress(method, evaluations, best_cost)`` after each model run or batch.
 
     Returns
     -------
     CalibrationResult
+        With ``lack_of_fit`` (:func:`damperlab.calibration.lackoffit.lack_of_fit`): whether
+        the residual is what the measurement noise explains; if not, the intervals are
+        not trustworthy.
 
     Raises
     ------
     InputError
-        For a bad file, free-parameter specification, band, start or method.
+        For a bad file, a constant or non-finite channel, free-parameter specification,
+        band, start or method.
     SimulationError
         If the model fails at the start, or where a Jacobian is needed.
 
@@ -108,6 +118,10 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
         raise InputError(f"covariance must be one of {', '.join(COVARIANCES)}, got {covariance!r}")
     if not 0 < level < 1:
         raise InputError(f"confidence level must lie in (0, 1), got {level!r}")
+    if covariance == "bootstrap" and not noise_floor:
+        raise InputError("covariance 'bootstrap' needs the sensor's noise floor (noise_floor, --noise-rms)")
+    if isinstance(bootstrap_draws, bool) or not isinstance(bootstrap_draws, (int, np.integer)) or bootstrap_draws < 20:
+        raise InputError(f"bootstrap_draws must be an integer >= 20, got {bootstrap_draws!r}")
     if not isinstance(measurement, Measurement):
         measurement = read_measurement(measurement)
     problem = CalibrationProblem(measurement, parameters, free, band=band, discard=discard, fade_in=fade_in,
@@ -130,8 +144,16 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
             raise SimulationError(f"model run at the {label} failed: {error}")
     (start_log, start_signal), (final_log, final_signal) = (outcome[0] for outcome in outcomes)
     residual = problem.residual_of(final_log)
+    if not (np.all(np.isfinite(residual)) and np.all(np.isfinite(jacobian))):
+        raise SimulationError("the model gives a non-finite spectrum at the estimate; no uncertainty can be computed")
+    used = problem.n_samples - problem.model.first_sample  # samples the Welch estimate averages
+    bootstrap = None if noise_floor == 0 else \
+        noise_bootstrap(problem.model, final_signal, problem.model.noise_floor, int(bootstrap_draws), seed)
+    correlation = bin_correlation(len(residual), used, problem.welch)
     uncertainty = parameter_uncertainty(jacobian, residual, problem.free, best.u, level=level,
-                                        covariance=covariance, min_effect=min_effect)
+                                        covariance=covariance, min_effect=min_effect, bootstrap=bootstrap,
+                                        bin_correlation=correlation)
+    verdict = lack_of_fit(residual, jacobian, n_samples=used, welch=problem.welch, bootstrap=bootstrap)
     calibrated = problem.parameters_at(best.u, source=f"calibrated ({best.method}) to "
                                                       f"{measurement.metadata.get('source', 'a measurement')}")
     calibrated = dataclasses.replace(calibrated, name=f"{problem.parameters.name}-calibrated")
@@ -151,7 +173,7 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
         time=np.arange(n) / problem.rate,
         signals={"measured": np.asarray(problem.measurement["rod_acceleration"][:n]), "start": start_signal,
                  "estimate": final_signal},
-        synthetic=bool(measurement.synthetic), truth=_truth(measurement))
+        synthetic=bool(measurement.synthetic), truth=_truth(measurement), lack_of_fit=verdict)
 
 
 def _history(run: MethodRun, problem: CalibrationProblem) -> list[dict]:

@@ -1,13 +1,19 @@
 """Optimisers of the calibration: second-order, first-order and derivative-free, and their comparison.
 
-All three work on the unit coordinates u in [0, 1] of the free parameters (the bounds) and the
+All work on the unit coordinates u in [0, 1] of the free parameters (the bounds) and the
 cost S(u) = Σ ε² of eq. 19:
 
 ``lm``
-    Second order: SciPy's ``least_squares(method="trf")``, a bounded trust-region
-    Levenberg–Marquardt-type (Gauss–Newton) method on the residual vector ε; the Jacobian by
-    parallel forward differences (:mod:`damperlab.calibration.evaluation`). One iteration is
-    one accepted step: a trial run plus a Jacobian (n more runs), plus a run per rejected trial.
+    Second order, Levenberg–Marquardt proper: MINPACK's ``lmder`` (SciPy
+    ``least_squares(method="lm")``), which knows no bounds, on unbounded coordinates z with
+    u = (1 + sin z)/2 (the transform of MINUIT and lmfit), so every trial point lies inside
+    the bounds; the Jacobian ∂ε/∂z = ∂ε/∂u · cos(z)/2 from the parallel forward differences
+    in u (:mod:`damperlab.calibration.evaluation`), columns scaled by their norms as MINPACK
+    does. Its iteration limit counts residual evaluations.
+``trf``
+    Second order, bounded trust-region reflective (SciPy ``least_squares(method="trf")``): a
+    Gauss–Newton/Levenberg–Marquardt-type trust-region method that handles the bounds itself.
+    One iteration is one trial step, a Jacobian after each accepted one.
 ``gd``
     First order: projected gradient descent on S with the gradient 2Jᵀε from the same
     Jacobian and an Armijo backtracking line search (step halved until the decrease is at
@@ -36,11 +42,12 @@ from .evaluation import Evaluation, Evaluator, ModelPool
 from .problem import CalibrationProblem, pearson
 
 METHODS = {
-    "lm": "second-order (bounded Levenberg-Marquardt / trust-region reflective, scipy least_squares 'trf')",
+    "lm": "second-order (Levenberg-Marquardt, MINPACK lmder on sin-transformed bounded parameters)",
+    "trf": "second-order (bounded trust-region reflective, scipy least_squares 'trf')",
     "gd": "first-order (projected gradient descent with Armijo line search)",
     "nm": "derivative-free (Nelder-Mead with bounds)",
 }
-MAX_ITERATIONS = {"lm": 30, "gd": 60, "nm": 300}  # defaults, as each method counts iterations
+MAX_ITERATIONS = {"lm": 30, "trf": 30, "gd": 60, "nm": 300}  # defaults, as each method counts iterations
 
 
 @dataclass(frozen=True)
@@ -75,7 +82,7 @@ class MethodRun:
     Attributes
     ----------
     method : str
-        ``"lm"``, ``"gd"`` or ``"nm"``.
+        ``"lm"``, ``"trf"``, ``"gd"`` or ``"nm"``.
     u : ndarray
         Unit coordinates of the estimate.
     values : ndarray
@@ -136,7 +143,38 @@ class _Recorder:
                                       ev.evaluations, ev.elapsed))
 
 
+MINPACK_STATUS = {0: "iteration limit ({} residual evaluations)", 1: "gradient below gtol",
+                  2: "relative cost decrease below ftol", 3: "step below xtol",
+                  4: "relative cost decrease below ftol and step below xtol"}
+
+
 def _lm(evaluator: Evaluator, u0, *, max_iterations, xtol, ftol, gtol):
+    """MINPACK Levenberg–Marquardt on z, u = (1 + sin z)/2 (see the module notes)."""
+    record = _Recorder(evaluator)
+    z0 = np.arcsin(2.0 * np.clip(np.asarray(u0, dtype=float), 1e-6, 1.0 - 1e-6) - 1.0)  # off the bound: du/dz ≠ 0
+
+    def to_u(z):
+        return np.clip(0.5 * (1.0 + np.sin(z)), 0.0, 1.0)
+
+    def residual(z):
+        r = evaluator.residual(to_u(z))
+        return np.where(np.isfinite(r), r, 1e3)  # a failed run: a large residual MINPACK steps back from
+
+    def jac(z):
+        u = to_u(z)
+        J = evaluator.jacobian(u) * (0.5 * np.cos(z))[None, :]
+        record(u)
+        return J
+
+    if not np.isfinite(evaluator.cost(to_u(z0))):
+        raise SimulationError(f"the model fails at the start {evaluator.problem.updates(to_u(z0))}")
+    result = least_squares(residual, z0, jac=jac, method="lm", x_scale="jac", xtol=xtol, ftol=ftol, gtol=gtol,
+                           max_nfev=max_iterations + 1)
+    status = MINPACK_STATUS.get(result.status, result.message).format(max_iterations)
+    return to_u(result.x), status, record.history
+
+
+def _trf(evaluator: Evaluator, u0, *, max_iterations, xtol, ftol, gtol):
     record = _Recorder(evaluator)
 
     def jac(u):
@@ -204,7 +242,7 @@ def _nm(evaluator: Evaluator, u0, *, max_iterations, xtol, ftol, gtol, simplex_s
     return np.clip(result.x, 0.0, 1.0), str(result.message), record.history
 
 
-_RUNNERS = {"lm": _lm, "gd": _gd, "nm": _nm}
+_RUNNERS = {"lm": _lm, "trf": _trf, "gd": _gd, "nm": _nm}
 
 
 def start_points(problem: CalibrationProblem, start_values, multistart: int = 1, seed: int = 0) -> np.ndarray:
@@ -249,13 +287,14 @@ def run_method(problem: CalibrationProblem, pool: ModelPool, method: str, starts
         The problem.
     pool : ModelPool
         Worker processes for the Jacobians.
-    method : {"lm", "gd", "nm"}
+    method : {"lm", "trf", "gd", "nm"}
         The optimiser (see the module notes).
     starts : array_like
         Starting points in unit coordinates, one per row (:func:`start_points`).
     max_iterations : int, optional
         Iteration limit (default :data:`MAX_ITERATIONS` of the method). For ``lm`` it counts
-        trial steps, accepted or rejected.
+        residual evaluations (trial steps, accepted or rejected; MINPACK does one or more per
+        iteration), for ``trf`` likewise trial steps.
     xtol, ftol, gtol : float
         Tolerances on the step [unit coordinates], the relative cost decrease [-] and the
         (projected) gradient.
@@ -311,7 +350,7 @@ def compare(problem: CalibrationProblem, pool: ModelPool, starts, methods=tuple(
     starts : array_like
         Starting points in unit coordinates.
     methods : sequence of str
-        Methods to run, default all three.
+        Methods to run, default all four (``lm``, ``trf``, ``gd``, ``nm``).
     **options
         Passed to :func:`run_method`; ``max_iterations`` applies to every method.
 

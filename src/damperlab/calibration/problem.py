@@ -29,11 +29,14 @@ from ..errors import InputError
 from ..measurement import Measurement
 from ..parameters import Parameters, default_parameters, flatten, replace
 from ..simulation import simulate
-from ..spectra import log_psd, welch_psd
+from ..spectra import PSD_FLOOR, log_psd, welch_psd
 from .free import TABLE3, FreeParameter, free_parameters
 
 DRIVE_CHANNELS = ("command_displacement", "tube_displacement")  # replayed, in this order of preference
 DEFAULT_SUBSTEPS = inspect.signature(simulate).parameters["substeps"].default  # the solver's own default
+# simulate()'s built-in accuracy estimate re-runs part of every run (40-50 % of its cost): off for the
+# many runs of a calibration, whose solver settings are those the accuracy was checked for
+_RUN_OPTIONS = {"accuracy_estimate": False} if "accuracy_estimate" in inspect.signature(simulate).parameters else {}
 WELCH_DEFAULTS = {"nperseg": 512, "window": "hamming", "overlap": 0.5, "detrend": "constant"}  # the paper's preset
 
 
@@ -80,7 +83,7 @@ class ModelSpectrum:
         """The SimulationResult of the replayed drive with ``updates`` ({path: value})."""
         params = replace(self.parameters, dict(updates), source="calibration trial") if updates else self.parameters
         return simulate(params, self.drive, output_rate=self.rate, substeps=self.substeps,
-                        newton_tol=self.newton_tol)
+                        newton_tol=self.newton_tol, **_RUN_OPTIONS)
 
     def log_psd_of(self, acceleration: np.ndarray) -> np.ndarray:
         """log10 PSD [log10((m/s^2)^2/Hz)] of an acceleration [m/s^2] over the band bins."""
@@ -177,6 +180,9 @@ class CalibrationProblem:
         if n_model - first < nperseg:
             raise InputError(f"{where}: after discarding {self.discard:g} s, {max(n_model - first, 0)} samples "
                              f"remain, fewer than one Welch segment ({nperseg}); use a longer record or less discard")
+        for channel, part in ((self.drive_channel, measurement[self.drive_channel]),
+                              ("rod_acceleration", measurement["rod_acceleration"][first:n_model])):
+            _check_informative(where, channel, np.asarray(part, dtype=float))
         f, measured_psd = welch_psd(measurement["rod_acceleration"][first:n_model], self.rate, **self.welch)
         bins = (f > 0) & (f >= self.band[0]) & (f <= self.band[1])
         if np.count_nonzero(bins) <= len(self.free):
@@ -184,6 +190,11 @@ class CalibrationProblem:
                              f"the {len(self.free)} free parameters")
         self.frequencies = f[bins]
         self.measured_psd = measured_psd[bins]
+        empty = np.count_nonzero(self.measured_psd <= PSD_FLOOR)
+        if empty:
+            raise InputError(f"{where}: channel rod_acceleration has no power (PSD <= {PSD_FLOOR:g}) in {empty} of "
+                             f"the {len(self.measured_psd)} bins of the band {self.band} Hz; it cannot be calibrated "
+                             "against (narrow the band or check the channel)")
         self.measured_log_psd = log_psd(self.measured_psd)
         self.n_samples = n_model
         substeps = DEFAULT_SUBSTEPS if substeps is None else int(substeps)
@@ -255,6 +266,19 @@ class CalibrationProblem:
                 "newton_tol": self.model.newton_tol, "noise_floor": self.model.noise_floor,
                 "parameter_set": self.parameters.name,
                 "free": [free.describe() for free in self.free]}
+
+
+def _check_informative(where: str, channel: str, x: np.ndarray) -> None:
+    """InputError if a channel used by the calibration is not finite or is constant (carries no information)."""
+    bad = np.count_nonzero(~np.isfinite(x))
+    if bad:
+        raise InputError(f"{where}: channel {channel} has {bad} non-finite sample(s) (NaN or inf) in the part "
+                         "the calibration uses")
+    spread = float(np.ptp(x)) if x.size else 0.0
+    if spread <= 1e-12 * max(float(np.max(np.abs(x))) if x.size else 0.0, 1e-300):
+        value = float(x[0]) if x.size else float("nan")
+        raise InputError(f"{where}: channel {channel} is constant ({value:g} throughout the part the calibration "
+                         "uses): it carries no information to calibrate against")
 
 
 def pearson(a, b) -> float:

@@ -74,6 +74,13 @@ class CalibrationResult:
         Whether the measurement was made by the virtual rig.
     truth : dict or None
         True values {path: value} of a synthetic measurement.
+    lack_of_fit : dict or None
+        The lack-of-fit verdict (:func:`damperlab.calibration.lackoffit.lack_of_fit`): keys
+        ``verdict`` ("consistent", "model discrepancy" or "no discrepancy detected"),
+        ``trustworthy`` (True, False, or None when untested), ``message``, ``method``,
+        ``ratio`` (residual rms / noise-only rms), ``residual_rms``, ``noise_rms``,
+        ``p_value``, ``statistic``, ``threshold``, ``alpha``, ``segments``,
+        ``effective_segments``, ``noise_rms_bound``, ``draws``.
     """
 
     problem: dict
@@ -94,6 +101,7 @@ class CalibrationResult:
     signals: dict
     synthetic: bool = False
     truth: dict | None = None
+    lack_of_fit: dict | None = None
 
     @property
     def paths(self) -> list[str]:
@@ -110,12 +118,28 @@ class CalibrationResult:
         """{path: whether the data identify it} (see :mod:`damperlab.calibration.uncertainty`)."""
         return dict(zip(self.paths, self.uncertainty.identifiable.tolist()))
 
+    @property
+    def trustworthy(self) -> bool | None:
+        """False if the lack-of-fit test found a model discrepancy, True if the residual is noise, None if untested."""
+        return None if not self.lack_of_fit else self.lack_of_fit.get("trustworthy")
+
+    @property
+    def at_bound(self) -> dict[str, str | None]:
+        """{path: "lower", "upper" or None}: estimates sitting at a bound."""
+        sides = self.uncertainty.at_bound or (None,) * len(self.paths)
+        return dict(zip(self.paths, sides))
+
     def summary(self) -> str:
         """Estimates with intervals and flags, the fit and the method table, as text."""
         u = self.uncertainty
         lines = [f"calibration ({'synthetic' if self.synthetic else 'measured'} data, method {self.method}): "
                  f"cost {self.fit['cost_start']:.4g} -> {self.fit['cost']:.4g}, Pearson r of log-PSDs "
                  f"{self.fit['pearson_start']:.4f} -> {self.fit['pearson']:.4f}"]
+        if self.lack_of_fit:
+            prefix = "WARNING: " if self.lack_of_fit.get("trustworthy") is False else ""
+            lines.append(f"  lack of fit: {prefix}{self.lack_of_fit['message']}")
+        if u.method:
+            lines.append(f"  intervals: {u.method}")
         for i, f in enumerate(self.free):
             truth = "" if not self.truth or f.path not in self.truth else f"  (truth {self.truth[f.path]:.5g})"
             flag = ("  NOT IDENTIFIABLE: " if not u.identifiable[i] else "  note: " if u.reasons[i] else "") \
@@ -136,7 +160,8 @@ class CalibrationResult:
                 entry["truth"] = truth
                 entry["truth_inside_interval"] = bool(self.uncertainty.lower[i] <= truth <= self.uncertainty.upper[i])
         return {"problem": self.problem, "method": self.method, "synthetic": self.synthetic, "truth": self.truth,
-                "values": self.values, "uncertainty": unc, "fit": self.fit, "methods": self.runs,
+                "values": self.values, "lack_of_fit": self.lack_of_fit, "trustworthy": self.trustworthy,
+                "uncertainty": unc, "fit": self.fit, "methods": self.runs,
                 "histories": self.histories, "starts": self.starts, "evaluations": self.evaluations,
                 "spectra": {"frequency": self.frequencies.tolist(), "unit": "(m/s^2)^2/Hz",
                             **{k: self.spectra[k].tolist() for k in SERIES}},
@@ -150,7 +175,7 @@ class CalibrationResult:
         directory.mkdir(parents=True, exist_ok=True)
         paths = {kind: directory / name for kind, name in FILES.items()}
         save_parameters(self.parameters, paths["parameters"])
-        write_text(paths["json"], json.dumps(self.to_dict(), indent=1, default=float) + "\n")
+        write_text(paths["json"], json.dumps(finite_json(self.to_dict()), indent=1, allow_nan=False) + "\n")
         data = {f"rod_acceleration_{k}": ("time", self.signals[k], {"units": "m/s^2"}) for k in SERIES}
         dataset = xr.Dataset(data, coords={"time": ("time", self.time, {"units": "s"})},
                              attrs={"synthetic": int(self.synthetic), "method": self.method})
@@ -177,11 +202,12 @@ class CalibrationResult:
 
         uncertainty = Uncertainty(
             tuple(f.path for f in free), column("estimate"), column("standard_error_transformed"), column("lower"),
-            column("upper"), unc["level"], unc["covariance"], unc["sigma"], unc["dof"],
+            column("upper"), unc["level"], unc["covariance"], float("nan") if unc["sigma"] is None else unc["sigma"], unc["dof"],
             np.array([[np.nan if v is None else v for v in row] for row in unc["correlation"]], dtype=float),
             np.array([np.inf if v is None else v for v in unc["singular_values"]], dtype=float),
             column("whole_range_effect"), np.array([e["identifiable"] for e in entries]),
-            tuple(tuple(e["notes"]) for e in entries))
+            tuple(tuple(e["notes"]) for e in entries), unc.get("interval_method", ""),
+            tuple(e.get("at_bound") for e in entries), np.array([bool(e.get("interval_clipped")) for e in entries]))
         with xr.open_dataset(paths["signals"], engine="h5netcdf") as ds:
             signals = {k: ds[f"rod_acceleration_{k}"].values.copy() for k in SERIES}
             time = ds["time"].values.copy()
@@ -189,7 +215,25 @@ class CalibrationResult:
         return cls(data["problem"], free, data["method"], column("start"), column("estimate"),
                    load_parameters(paths["parameters"]), uncertainty, data["fit"], data["methods"],
                    data["histories"], data["evaluations"], data["starts"], np.array(spectra["frequency"]),
-                   {k: np.array(spectra[k]) for k in SERIES}, time, signals, data["synthetic"], data["truth"])
+                   {k: np.array(spectra[k]) for k in SERIES}, time, signals, data["synthetic"], data["truth"],
+                   data.get("lack_of_fit"))
 
 
-__all__ = ["FILES", "CalibrationResult"]
+def finite_json(value):
+    """``value`` with every NaN or infinite float (also in arrays) replaced by None: strict JSON."""
+    if isinstance(value, dict):
+        return {str(k): finite_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [finite_json(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return finite_json(value.tolist())
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if np.isfinite(value) else None
+    return value
+
+
+__all__ = ["FILES", "CalibrationResult", "finite_json"]

@@ -1,8 +1,10 @@
 """``damperlab calibrate``: fit free parameters to a measured rod-acceleration spectrum (paper section 3).
 
 Writes into ``--out``: ``calibrated.toml`` (use it with ``--params`` in any command),
-``calibration.json`` (values, intervals, correlation, fit, method table, histories),
-``calibration_signals.nc`` and the figures ``calibration_*.png``; prints the summary.
+``calibration.json`` (values, intervals, correlation, fit, lack-of-fit verdict, method table,
+histories), ``calibration_signals.nc`` and the figures ``calibration_*.png``; prints the
+summary. A model discrepancy found by the lack-of-fit test is printed as a warning (also on
+stderr); the exit code stays 0, as the files are still written.
 """
 
 from __future__ import annotations
@@ -40,7 +42,8 @@ def register(subparsers) -> None:
                              "rig.actuator.leakage_area:1e-13:1e-9:log; a bare Table 3 path takes its Table 3 "
                              "bounds (repeatable; default: the four Table 3 parameters)")
     parser.add_argument("--method", choices=(*METHODS, "compare"), default="lm",
-                        help="lm: second-order, gd: first-order, nm: derivative-free, compare: all three")
+                        help="lm: Levenberg-Marquardt (MINPACK, sin-transformed bounds), trf: bounded trust-region "
+                             "reflective, gd: first-order, nm: derivative-free, compare: all four")
     parser.add_argument("--start", metavar="PATH=VALUE", action="append", default=[],
                         help="start value of a free parameter (default: the parameter set's value)")
     parser.add_argument("--multistart", type=int, default=1, metavar="N",
@@ -55,8 +58,10 @@ def register(subparsers) -> None:
     parser.add_argument("--noise-rms", type=float, metavar="RMS",
                         help="the same given as the noise rms [m/s^2] at the measurement's rate (2 rms^2/fs)")
     parser.add_argument("--max-iterations", type=int, metavar="N", help="iteration limit of each method")
-    parser.add_argument("--covariance", choices=COVARIANCES, default="robust",
-                        help="covariance of the estimate: HC3 sandwich (robust) or sigma^2 (J'J)^-1 (classical)")
+    parser.add_argument("--covariance", choices=COVARIANCES, default="auto",
+                        help="intervals: noise bootstrap (needs --noise-rms/--noise-floor), sandwich with correlated "
+                             "bins (robust), HC3 with independent bins, or sigma^2 (J'J)^-1 (classical); auto: "
+                             "bootstrap if the noise floor is given, else robust")
     parser.add_argument("--workers", type=int, metavar="N", help="processes for the Jacobian (default min(2, cores))")
     add_output_options(parser, "calibration")
     add_parameter_options(parser)
@@ -109,4 +114,6 @@ def run(args: argparse.Namespace) -> int:
         paths += calibration_figures(result, out)
     print(result.summary())
     print("wrote " + ", ".join(str(p) for p in paths))
+    if result.trustworthy is False:
+        print(f"damperlab calibrate: WARNING: {result.lack_of_fit['message']}", file=sys.stderr)
     return 0

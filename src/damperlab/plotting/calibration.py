@@ -18,7 +18,7 @@ from .._files import save_figure as save_figure_file
 MEASURED = "#222222"
 START = "#2471a3"
 ESTIMATE = "#c0392b"
-METHOD_COLOURS = {"lm": "#c0392b", "gd": "#2471a3", "nm": "#27ae60"}
+METHOD_COLOURS = {"lm": "#c0392b", "trf": "#8e44ad", "gd": "#2471a3", "nm": "#27ae60"}
 
 
 def _figure(width: float, height: float):
@@ -40,7 +40,8 @@ def psd_figure(result):
     """Measured vs model rod-acceleration PSD before and after calibration (paper Fig. 2).
 
     Top: the PSDs [(m/s^2)^2/Hz] on a log scale; bottom: the eq. 19 residual
-    log10(measured/model) per bin at the start and at the estimate.
+    log10(measured/model) per bin at the start and at the estimate, with the band of ±2 rms
+    that the sensor noise alone leaves and the lack-of-fit verdict, when they are known.
     """
     fig = _figure(8.0, 6.0)
     top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=[3, 1.3])
@@ -59,6 +60,15 @@ def psd_figure(result):
     for key, colour, label in (("start", START, "start"), ("estimate", ESTIMATE, "calibrated")):
         bottom.plot(f, log_measured - np.log10(result.spectra[key]), color=colour, lw=1.0, label=label)
     bottom.axhline(0.0, color=MEASURED, lw=0.6)
+    verdict = result.lack_of_fit or {}
+    if verdict.get("draws"):
+        level = 2.0 * verdict["noise_rms"]
+        bottom.axhspan(-level, level, color=ESTIMATE, alpha=0.15, lw=0, label="±2 rms of noise alone")
+    if verdict.get("verdict"):
+        bad = verdict.get("trustworthy") is False
+        bottom.set_title(("MODEL DISCREPANCY: " if bad else "") + f"residual {verdict['ratio']:.3g}x the "
+                         f"{'noise level' if verdict.get('draws') else 'largest noise-only level'}",
+                         fontsize=9, color=ESTIMATE if bad else MEASURED)
     bottom.set_xlabel("frequency [Hz]")
     bottom.set_ylabel("ε = log10(meas/model) [-]")
     bottom.legend(fontsize=8)

@@ -182,7 +182,7 @@ def _dataset(definition: StudyDefinition, params: Parameters, response, frequenc
     band_share = band_means(f, np.abs(weight), definition.bands)
     unit = response.unit
     psd_unit = f"({unit})^2/Hz"
-    a_unit = f"log10({psd_unit})" if definition.psd_scale == "log" else psd_unit
+    a_unit = "1" if definition.psd_scale == "log" else psd_unit  # a difference of log10 PSDs: decades, no unit
     label = definition.psd_label
     coords = {"factor": [fac.name for fac in factors],
               "factor_label": ("factor", [fac.label for fac in factors]),

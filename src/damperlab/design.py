@@ -273,8 +273,9 @@ def optimize_design(problem: DesignProblem, executor, *, seed: int = 0, populati
         Population size per factor (SciPy's ``popsize``).
     iterations : int
         Generations after the initial one.
-    progress : bool
-        Show the executor's progress bar for each generation.
+    progress : bool or callable
+        The executor's progress bar for each generation, or ``progress(done, total)`` in
+        designs of the generation (see :mod:`damperlab._progress`).
 
     Returns
     -------

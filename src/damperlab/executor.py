@@ -280,8 +280,10 @@ class Executor:
         on_result : callable, optional
             Called in this process with each :class:`TaskOutcome` as soon as it finishes
             (in completion order), e.g. to persist it.
-        progress : bool
-            Show a progress bar on stderr: done/total, rate, elapsed and remaining time, and
+        progress : bool or callable
+            A callable is called as ``progress(done, total)`` in tasks (see
+            :mod:`damperlab._progress`); True shows a progress bar on stderr: done/total, rate,
+            elapsed and remaining time, and
             the number of failed tasks.
         description : str
             Label of the progress bar.
@@ -484,10 +486,12 @@ def make_executor(scheduler=None, workers: int | None = None) -> Executor:
 class _ProgressBar:
     """tqdm on stderr: done/total, rate, elapsed < remaining, and the failure count."""
 
-    def __init__(self, total: int, description: str, enabled: bool):
+    def __init__(self, total: int, description: str, enabled):
         self.failed = 0
+        self.done, self.total = 0, total
         self._bar = None
-        if enabled:
+        self._callback = enabled if callable(enabled) else None  # progress(done, total), see damperlab._progress
+        if enabled is True:
             from tqdm import tqdm
 
             self._bar = tqdm(total=total, desc=description, unit="run", file=sys.stderr, leave=True,
@@ -496,6 +500,9 @@ class _ProgressBar:
             self._bar.set_postfix_str("failed 0")
 
     def advance(self, ok: bool) -> None:
+        self.done += 1
+        if self._callback is not None:
+            self._callback(float(self.done), float(self.total))
         if not ok:
             self.failed += 1
         if self._bar is not None:

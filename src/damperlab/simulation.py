@@ -10,6 +10,7 @@ from importlib.metadata import PackageNotFoundError, version
 import numpy as np
 
 from .drives import Drive, RandomDrive
+from ._progress import progress_callback
 from .errors import AccuracyWarning, InputError, SimulationError
 from .model import N_STATES, SIGNAL_NAMES, SIGNALS, compile_parameters, equilibrium_state
 from .parameters import Parameters, default_parameters, parameter_hash
@@ -63,8 +64,9 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
         above :data:`ACCURACY_LIMIT_DB` an :class:`AccuracyWarning` is issued and
         ``attrs["accuracy_warning"]`` says so. Costs about 40–50 % of a 10 s run; on the paper's
         test the estimate (0.023 dB) lies above the error against a 4× finer run (0.015 dB).
-    progress : callable, optional
-        Called as ``progress(done, total)`` in simulated seconds after each chunk.
+    progress : bool or callable, optional
+        True: a progress bar on stderr; a callable: called as ``progress(done, total)`` in
+        simulated seconds, first with 0 once the solver is compiled (see :mod:`damperlab._progress`).
 
     Returns
     -------
@@ -98,6 +100,7 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
     y_window = y.copy()
     compile_time = _warm_up(model, y, grid, -n_settle / rate, rate, substeps, newton_tol, method)
     loop_start = _time.perf_counter()
+    progress, close_progress = progress_callback(progress, "simulate", "s")
     if progress is not None:  # compiled (or loaded from numba's cache): the integration starts now
         progress(0.0, total / rate)
     while done < total:
@@ -114,6 +117,7 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
             y_window = y.copy()
         if progress is not None:
             progress(done / rate, total / rate)
+    close_progress()
     signals = np.concatenate([p.T for p in pieces], axis=1) if pieces else np.empty((len(SIGNAL_NAMES), 0))
     bad = ~np.isfinite(signals)
     if bad.any():

@@ -119,18 +119,9 @@ def write_json(path: Path, data: dict) -> Path:
 
 def progress_bar(description: str, unit: str = "s"):
     """A tqdm bar on stderr as a ``progress(done, total)`` callable, and a closer."""
-    from tqdm import tqdm
+    from .._progress import progress_callback
 
-    bar = tqdm(total=1.0, desc=description, unit=unit, file=sys.stderr, leave=False,
-               bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} " + unit + " [{elapsed}<{remaining}]")
-
-    def update(done: float, total: float) -> None:
-        if done == 0:  # (re)start: the clock of the rate and ETA starts now, e.g. after compiling
-            bar.reset(total=total)
-        bar.total = total
-        bar.n = done
-        bar.refresh()
-    return update, bar.close
+    return progress_callback(True, description, unit)
 
 
 def add_measurement_options(parser: argparse.ArgumentParser, *, drive: bool = False) -> None:

@@ -26,6 +26,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from .._files import write_text
+from .._progress import progress_callback
 from ..errors import InputError, SimulationError
 from ..parameters import Parameters, default_parameters, flatten, parameter_hash, replace
 from .characterise import fv_from_model
@@ -268,8 +269,9 @@ def fit_fv(target: FVTarget, parameters: Parameters | None = None, free: Sequenc
         Tolerances of :func:`scipy.optimize.least_squares`.
     convention : str
         Sign convention of the reported tables.
-    progress : callable, optional
-        ``progress(evaluations, bound)`` after each F–v evaluation, ``bound`` =
+    progress : bool or callable, optional
+        True: a progress bar on stderr; a callable: ``progress(evaluations, bound)`` after each
+        F–v evaluation (see :mod:`damperlab._progress`), ``bound`` =
         ``max_nfev·(1 + number of unknowns)`` an upper bound of the total.
 
     Returns
@@ -332,11 +334,13 @@ def fit_fv(target: FVTarget, parameters: Parameters | None = None, free: Sequenc
         return res
 
     z0 = x_initial / reference
+    progress, close_progress = progress_callback(progress, "fit_fv", "eval")
     initial_fv = fv_from_model(parameters_at(z0), programme, convention=convention)
     initial_rows = compare_to_target(initial_fv, target)
     n_residuals = len(residuals_of(initial_rows))
     solution = least_squares(evaluate, z0, bounds=(lower / reference, upper / reference), method="trf",
                              diff_step=DIFF_STEP, x_scale=1.0, max_nfev=max_nfev, xtol=xtol, ftol=ftol)
+    close_progress()
     values = solution.x * reference
     fitted = parameters_at(solution.x)
     fitted_fv = fv_from_model(fitted, programme, convention=convention)

@@ -381,8 +381,8 @@ def run_global_study(definition: "StudyDefinition", parameters: Parameters | Non
     response : callable, optional
         What a run computes (see :mod:`damperlab.sensitivity.response`); default: the rod
         acceleration PSD under the definition's drive.
-    progress : bool
-        Show a progress bar.
+    progress : bool or callable
+        A progress bar, or ``progress(done, total)`` in runs (see :mod:`damperlab._progress`).
     retry_failed : bool
         Run again runs that failed in an earlier call (default; False keeps them).
 

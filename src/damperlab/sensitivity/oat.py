@@ -124,8 +124,8 @@ def run_oat_study(definition: StudyDefinition, parameters: Parameters | None = N
     response : callable, optional
         What a run computes (see :mod:`damperlab.sensitivity.response`); default: the rod
         acceleration PSD under the definition's drive, identical for every run.
-    progress : bool
-        Show a progress bar.
+    progress : bool or callable
+        A progress bar, or ``progress(done, total)`` in runs (see :mod:`damperlab._progress`).
     retry_failed : bool
         Run again runs recorded as failed by an earlier call (default; False keeps them).
 

@@ -194,8 +194,8 @@ def evaluate_runs(runs: Sequence[Run], response, executor: Executor, store: Stud
         Where the runs execute.
     store : StudyStore
         Where finished runs and failures are kept.
-    progress : bool
-        Show the executor's progress bar.
+    progress : bool or callable
+        The executor's progress bar, or ``progress(done, total)`` in runs (see :mod:`damperlab._progress`).
     retry_failed : bool
         Run again the runs recorded as failed by an earlier call (default). False keeps
         those failures (runs whose parameters were rejected are never sent).

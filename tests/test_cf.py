@@ -90,3 +90,19 @@ def test_udunits_spelling():
     cf = cf_conventions(ds)
     assert cf["w"].attrs == {"units": "1", "long_name": "w"} and "units" not in cf["label"].attrs
     assert ds["w"].attrs == {"units": "-"}  # the caller's dataset is left as it was
+
+
+def test_welch_overlap_in_samples_as_scipy_takes_it():
+    from scipy import signal
+
+    from damperlab.errors import InputError
+    from damperlab.spectra import welch_psd
+
+    x = np.random.default_rng(3).normal(size=5000)
+    _, p = welch_psd(x, 2000.0, noverlap=128)
+    _, ref = signal.welch(x, fs=2000.0, window="hamming", nperseg=512, noverlap=128)
+    assert np.allclose(p, ref)
+    assert np.allclose(p, welch_psd(x, 2000.0, overlap=0.25)[1])  # the fraction gives the same
+    for bad in (512, -1, 0.5):
+        with pytest.raises(InputError, match="noverlap"):
+            welch_psd(x, 2000.0, noverlap=bad)

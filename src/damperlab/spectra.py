@@ -24,7 +24,7 @@ _THIRD_OCTAVE_NOMINAL = (1.0, 1.25, 1.6, 2.0, 2.5, 3.15, 4.0, 5.0, 6.3, 8.0)  # 
 
 
 def welch_psd(x, fs=2000.0, *, nperseg=512, window="hamming", overlap=0.5, detrend="constant",
-              scaling="density"):
+              scaling="density", noverlap=None):
     """One-sided power spectral density by Welch's method with the paper's preset.
 
     Parameters
@@ -43,6 +43,9 @@ def welch_psd(x, fs=2000.0, *, nperseg=512, window="hamming", overlap=0.5, detre
         Detrending of each segment (see :func:`scipy.signal.welch`).
     scaling : {"density", "spectrum"}
         ``"density"`` gives (unit)^2/Hz, ``"spectrum"`` (unit)^2.
+    noverlap : int, optional
+        Overlap in samples, as :func:`scipy.signal.welch` takes it (0 <= noverlap < nperseg);
+        replaces ``overlap`` when given, e.g. ``noverlap=256`` for 50 % of 512.
 
     Returns
     -------
@@ -51,7 +54,7 @@ def welch_psd(x, fs=2000.0, *, nperseg=512, window="hamming", overlap=0.5, detre
     psd : ndarray
         PSD [(unit of x)^2/Hz] (or [(unit of x)^2] with ``scaling="spectrum"``).
     """
-    return signal.welch(x, fs=fs, window=window, nperseg=nperseg, noverlap=_noverlap(nperseg, overlap),
+    return signal.welch(x, fs=fs, window=window, nperseg=nperseg, noverlap=_noverlap(nperseg, overlap, noverlap),
                         detrend=detrend, scaling=scaling)
 
 
@@ -77,7 +80,8 @@ def psd_difference_db(a, b, fs=2000.0, f_max=500.0):
     return float(np.max(np.abs(10.0 * np.log10(pa[keep] / pb[keep]))))
 
 
-def transfer_function_h1(x, y, fs, *, nperseg=512, window="hamming", overlap=0.5, detrend="constant"):
+def transfer_function_h1(x, y, fs, *, nperseg=512, window="hamming", overlap=0.5, detrend="constant",
+                         noverlap=None):
     """H1 estimate of the frequency response from ``x`` (drive) to ``y`` (response), with coherence.
 
     H1 = Pxy / Pxx, where Pxy is the cross spectral density (conj(X)·Y, SciPy's convention) and
@@ -90,8 +94,8 @@ def transfer_function_h1(x, y, fs, *, nperseg=512, window="hamming", overlap=0.5
         Input and output, same length and sampling rate; the last axis is time.
     fs : float
         Sampling rate [Hz].
-    nperseg, window, overlap, detrend
-        Welch settings, as in :func:`welch_psd`.
+    nperseg, window, overlap, detrend, noverlap
+        Welch settings, as in :func:`welch_psd` (``noverlap`` in samples, as SciPy).
 
     Returns
     -------
@@ -102,7 +106,8 @@ def transfer_function_h1(x, y, fs, *, nperseg=512, window="hamming", overlap=0.5
     coherence : ndarray
         Magnitude-squared coherence [-] in [0, 1], NaN where Pxx or Pyy is zero.
     """
-    settings = dict(fs=fs, window=window, nperseg=nperseg, noverlap=_noverlap(nperseg, overlap), detrend=detrend)
+    settings = dict(fs=fs, window=window, nperseg=nperseg, noverlap=_noverlap(nperseg, overlap, noverlap),
+                    detrend=detrend)
     f, pxx = signal.welch(x, **settings)
     _, pyy = signal.welch(y, **settings)
     _, pxy = signal.csd(x, y, **settings)
@@ -270,7 +275,12 @@ def to_db(psd, reference=1.0, floor=PSD_FLOOR):
     return 10.0 * log_psd(np.asarray(psd, dtype=float) / reference, floor)
 
 
-def _noverlap(nperseg, overlap):
+def _noverlap(nperseg, overlap, noverlap=None):
+    if noverlap is not None:
+        if not (isinstance(noverlap, (int, np.integer)) and 0 <= noverlap < nperseg):
+            raise InputError(f"Welch noverlap must be a whole number of samples in [0, nperseg={nperseg}), "
+                             f"got {noverlap!r}")
+        return int(noverlap)
     if not 0 <= overlap < 1:
         raise InputError(f"Welch overlap must be a fraction in [0, 1), got {overlap}")
     return int(round(overlap * nperseg))

@@ -202,6 +202,8 @@ def write_rpc3(path, sample=None, data_type="SHORT_INTEGER", pts_per_frame=128, 
     path = Path(path).with_suffix(".rsp")
     if len({len(values) for _, values, _ in sample.channels}) > 1:
         raise ValueError("RPC-III channels all have the same length")
+    if sample.time is not None and np.ptp(np.diff(sample.time)) > 1e-9 * np.max(np.abs(sample.time)):
+        raise ValueError("RPC-III has no time vector: a non-uniform time cannot be written")
     if not all(np.all(np.isfinite(values)) for _, values, _ in sample.channels):
         data_type = "FLOATING_POINT"  # int16 cannot hold NaN/inf; float32 can
     n = max((len(values) for _, values, _ in sample.channels), default=0)

@@ -78,6 +78,8 @@ def assemble(path, raw: RawRecord, *, file_format: str, channels=None, units=Non
     if time_name is not None:
         lengths[time_name] = np.size(raw.columns[time_name])
     check_equal_lengths(lengths, where)
+    if lengths and min(lengths.values()) < 2:
+        raise InputError(f"{where}: need at least two samples per channel, the file has {min(lengths.values())}")
     metadata = dict(raw.metadata, source=where, format=file_format, channel_map=dict(selection))
     sample_rate, start_time = _sample_rate(raw, time_name, where)
     if start_time is not None:

@@ -16,6 +16,12 @@ arrays become metadata. Units come from the ``units`` struct, overridden or supp
 Version 7.3 files are HDF5 files behind a 512-byte MATLAB header: variables are root datasets
 with a ``MATLAB_class`` attribute, stored transposed (column-major), char arrays as uint16
 codes, structs as groups. The version is recognised from the file's first bytes.
+
+Hardening: both versions are parsed in a child process (:mod:`._isolate`: time limit, memory
+cap, a crash becomes an InputError); the variables' declared sizes are checked against the
+file's real size before they are read (v5: from the variable headers, at most
+:data:`~damperlab.measurement.hdf5.MAX_COMPRESSION` times the file; v7.3: per dataset, as
+for HDF5); struct nesting is limited to :data:`MAX_DEPTH` levels.
 """
 
 from __future__ import annotations
@@ -26,10 +32,15 @@ import numpy as np
 
 from ..errors import InputError
 from ._common import RawRecord, assemble, plain, require_file, text
+from ._isolate import parse_isolated
+from .hdf5 import MAX_COMPRESSION, check_dataset_size
 from .types import Measurement
 
 _HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 _RATE_NAMES = ("fs", "sample_rate")
+MAX_DEPTH = 4  # levels of struct nesting read from a v7.3 file
+_ITEM_BYTES = {"double": 8, "single": 4, "int8": 1, "uint8": 1, "int16": 2, "uint16": 2, "int32": 4, "uint32": 4,
+               "int64": 8, "uint64": 8, "char": 2, "logical": 1}
 
 
 def read_mat(path, *, channels=None, units=None, rate=None) -> Measurement:
@@ -53,9 +64,7 @@ def read_mat(path, *, channels=None, units=None, rate=None) -> Measurement:
     """
     path = require_file(path)
     version = "7.3" if is_mat_v73(path) else "5"
-    variables = _load_v73(path) if version == "7.3" else _load_v5(path)
-    raw = record_from_variables(variables, path)
-    raw.metadata["mat_version"] = version
+    raw = parse_isolated(_parse, path, "MAT", version)
     return assemble(path, raw, file_format="mat", channels=channels, units=units, rate=rate)
 
 
@@ -66,6 +75,13 @@ def is_mat_v73(path: Path) -> bool:
     return head.startswith(b"MATLAB 7.3") or head.startswith(_HDF5_SIGNATURE) or head[512:520] == _HDF5_SIGNATURE
 
 
+def _parse(path, version) -> RawRecord:
+    variables = _load_v73(path) if version == "7.3" else _load_v5(path)
+    raw = record_from_variables(variables, path)
+    raw.metadata["mat_version"] = version
+    return raw
+
+
 def record_from_variables(variables: dict, path) -> RawRecord:
     """Sort MATLAB variables into channels, units, sample rate and metadata (see module doc)."""
     columns, metadata, sample_rate = {}, {}, None
@@ -73,7 +89,7 @@ def record_from_variables(variables: dict, path) -> RawRecord:
     if not isinstance(file_units, dict):
         raise InputError(f"{path}: variable 'units' must be a struct of unit strings, got {type(file_units).__name__}")
     for name, value in variables.items():
-        if name.startswith("__") or name == "units":
+        if not isinstance(name, str) or name.startswith("__") or name == "units":
             continue
         if isinstance(value, (str, dict)):
             metadata[name] = value
@@ -82,41 +98,64 @@ def record_from_variables(variables: dict, path) -> RawRecord:
         elif np.size(value) > 1 and np.asarray(value).dtype.kind in "fiub":
             columns[name] = value
         else:
-            metadata[name] = plain(np.asarray(value))
+            metadata[name] = _metadata_value(value)
     return RawRecord(columns, {k: text(v) for k, v in file_units.items()}, sample_rate, metadata)
 
 
-def _load_v5(path):
-    from scipy.io import loadmat
-    from scipy.io.matlab import MatReadError
-
+def _metadata_value(value):
+    """A non-channel variable as a plain value (cell arrays and odd types as short text)."""
     try:
-        return loadmat(path, simplify_cells=True)
-    except (MatReadError, ValueError, TypeError, OSError) as exc:
-        raise InputError(f"{path}: unreadable MAT file: {exc}") from None
+        return plain(np.asarray(value))
+    except (TypeError, ValueError):
+        return str(value)[:200]
+
+
+def _load_v5(path):
+    from scipy.io import loadmat, whosmat
+
+    size = path.stat().st_size
+    declared = 0
+    for name, shape, matlab_class in whosmat(path):
+        count = int(np.prod([int(n) for n in shape], dtype=object))
+        declared += count * _ITEM_BYTES.get(matlab_class, 8)
+        if declared > size * MAX_COMPRESSION:
+            raise InputError(f"{path}: variable {name!r} declares shape {tuple(shape)} ({matlab_class}), more "
+                             f"than a {size}-byte MAT file can hold")
+    return loadmat(path, simplify_cells=True)
 
 
 def _load_v73(path):
     import h5py
 
     try:
-        with h5py.File(path, "r") as file:
-            return {name: _h5_value(item) for name, item in file.items() if not name.startswith("#")}
+        file = h5py.File(path, "r")
     except OSError as exc:
-        raise InputError(f"{path}: unreadable MAT v7.3 (HDF5) file: {exc}") from None
+        raise InputError(f"{path}: unreadable MAT file (v7.3, HDF5-based): {' '.join(str(exc).split())}") from None
+    with file:
+        size = path.stat().st_size
+        return {name: _h5_value(file.get(name), path, size, name, 0) for name in file if not name.startswith("#")}
 
 
-def _h5_value(item):
+def _h5_value(item, path, size, name, depth):
     """A v7.3 variable as a Python value: struct → dict, char → str, numeric → array (untransposed)."""
-    if hasattr(item, "keys"):
-        return {name: _h5_value(member) for name, member in item.items()}
-    matlab_class = text(item.attrs.get("MATLAB_class", b""))
-    if item.attrs.get("MATLAB_empty", 0):
+    import h5py
+
+    if isinstance(item, h5py.Group):
+        if depth >= MAX_DEPTH:
+            raise InputError(f"{path}: struct {name!r} is nested more than {MAX_DEPTH} levels deep")
+        return {member: _h5_value(item.get(member), path, size, f"{name}.{member}", depth + 1) for member in item}
+    if not isinstance(item, h5py.Dataset):
+        return None
+    matlab_class = text(plain(item.attrs.get("MATLAB_class", b"")))
+    if np.any(item.attrs.get("MATLAB_empty", 0)):
         return np.zeros(0)
-    value = item[()]
+    if item.dtype.kind not in "fiub":
+        return None  # references (cell arrays, objects) and compound data are not channels
+    check_dataset_size(item, path, size, name)
+    value = np.asarray(item[()])
     if matlab_class == "char":
-        return "".join(chr(code) for code in np.asarray(value).T.reshape(-1))
-    return np.asarray(value).T
+        return np.asarray(value.T, dtype="<u2").reshape(-1).tobytes().decode("utf-16-le", "replace")
+    return value.T
 
 
 def _scalar(value, name, path):

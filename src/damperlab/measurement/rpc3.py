@@ -14,10 +14,17 @@ Written from the published description of the format:
   then the next group; a channel has ``FRAMES × PTS_PER_FRAME`` points and the last group is
   padded. Integer data are multiplied by ``SCALE.CHAN_n`` to give engineering units; float
   data are taken as engineering units (their scale, normally 1, is not applied).
+* The true length is ``SAMPLES`` when the header has it (writers pad the last frame, e.g.
+  with the last value), else ``FRAMES × PTS_PER_FRAME``; padding is never read as data.
 
-:func:`write_rpc3` pads the last frame with zeros and records the true number of points in
-the non-standard key ``DAMPERLAB.SAMPLES``, which :func:`read_rpc3` uses to drop the padding
-(other software ignores it). A ``SYNTHETIC`` key marks model-made data.
+Headers as MTS software writes them are accepted: keys and values padded with NULs or
+spaces, counts written as reals (``2.048000E+03``), no ``DATA_TYPE`` (16-bit integers), no
+``SCALE.CHAN_n`` (1). Every declared size (header blocks, records, channels × groups ×
+points) is checked against the file's size before anything is read or allocated.
+
+:func:`write_rpc3` pads the last frame with zeros and writes the true length as ``SAMPLES``
+(files from damperlab < 0.2 have it as ``DAMPERLAB.SAMPLES``, still honoured). A
+``SYNTHETIC`` key marks model-made data.
 """
 
 from __future__ import annotations
@@ -35,7 +42,8 @@ RECORD, KEY, BLOCK = 128, 32, 512  # record, key and header block sizes [bytes]
 _DTYPES = {"SHORT_INTEGER": "i2", "FLOATING_POINT": "f4"}
 _BYTE_ORDER = {"BINARY_IEEE_LITTLE_END": "<", "BINARY": "<", "BINARY_IEEE_BIG_END": ">"}
 _INT16_MAX = 32767
-_SAMPLES_KEY = "DAMPERLAB.SAMPLES"
+_SAMPLES_KEY = "DAMPERLAB.SAMPLES"  # written by damperlab before it wrote the standard SAMPLES
+_MAX_COUNT = 2**53  # largest count taken from a header (exact in a float)
 
 
 def read_rpc3(path, *, channels=None, units=None, rate=None) -> Measurement:
@@ -67,25 +75,41 @@ def read_rpc3(path, *, channels=None, units=None, rate=None) -> Measurement:
     if "SYNTHETIC" in header:
         metadata["synthetic"] = header["SYNTHETIC"]
     raw = RawRecord(columns, file_units, 1.0 / _number(header, "DELTA_T", path, float), metadata)
+    if not math.isfinite(raw.sample_rate):
+        raise InputError(f"{path}: RPC-III header DELTA_T={header['DELTA_T']!r} is too small")
     return assemble(path, raw, file_format="rpc3", channels=channels, units=units, rate=rate)
 
 
 def read_rpc3_header(path) -> dict[str, str]:
-    """The header records of an RPC-III file as ``{key: value}`` (text, in file order)."""
+    """The header records of an RPC-III file as ``{key: value}`` (text, in file order).
+
+    Keys and values are stripped of NULs and spaces (MTS pads with either); the declared
+    number of header blocks and records are checked against the file's size before reading.
+    """
     path = Path(path)
+    size = path.stat().st_size
     with open(path, "rb") as stream:
         first = stream.read(BLOCK)
         records = [_record(first[i:i + RECORD]) for i in range(0, len(first) - RECORD + 1, RECORD)]
         if not records or records[0][0] != "FORMAT":
             raise InputError(f"{path}: not an RPC-III file (the first header key is not FORMAT)")
         start = dict(records[:3])
-        blocks = _number(start, "NUM_HEADER_BLOCKS", path, int)
-        count = _number(start, "NUM_PARAMS", path, int)
+        blocks = _integer(start, "NUM_HEADER_BLOCKS", path)
+        count = _integer(start, "NUM_PARAMS", path)
+        if blocks * BLOCK > size:
+            raise InputError(f"{path}: truncated RPC-III header: NUM_HEADER_BLOCKS={blocks} needs {blocks * BLOCK} "
+                             f"bytes, the file has {size}")
+        if count * RECORD > blocks * BLOCK:
+            raise InputError(f"{path}: RPC-III header NUM_PARAMS={count} records do not fit in "
+                             f"NUM_HEADER_BLOCKS={blocks} blocks of {BLOCK} bytes")
         stream.seek(0)
         text = stream.read(blocks * BLOCK)
-    if len(text) < blocks * BLOCK or count * RECORD > blocks * BLOCK:
-        raise InputError(f"{path}: truncated RPC-III header ({count} records, {blocks} blocks of {BLOCK} bytes)")
-    return dict(_record(text[i * RECORD:(i + 1) * RECORD]) for i in range(count))
+    header = {}
+    for i in range(count):
+        key, value = _record(text[i * RECORD:(i + 1) * RECORD])
+        if key:
+            header.setdefault(key, value)
+    return header
 
 
 def write_rpc3(path, measurement: Measurement, *, data_type="SHORT_INTEGER", pts_per_frame=1024,
@@ -129,7 +153,7 @@ def write_rpc3(path, measurement: Measurement, *, data_type="SHORT_INTEGER", pts
               "DELTA_T": repr(1.0 / measurement.sample_rate), "PTS_PER_FRAME": pts_per_frame,
               "PTS_PER_GROUP": per_group, "FRAMES": frames, "HALF_FRAMES": 0, "REPEATS": 1, "BYPASS_FILTER": 0,
               "INT_FULL_SCALE": _INT16_MAX + 1, "PARTITIONS": 1, "PART.CHAN_1": 1, "PART.NCHAN_1": len(values),
-              _SAMPLES_KEY: n}
+              "SAMPLES": n}
     if measurement.synthetic:
         header["SYNTHETIC"] = "TRUE"
     for k, (name, scale) in enumerate(zip(measurement.channels, scales), start=1):
@@ -167,44 +191,82 @@ def _number(header, key, path, kind, positive=True):
         raise InputError(f"{path}: RPC-III header has no {key}")
     try:
         value = kind(header[key])
-    except ValueError:
+    except (ValueError, OverflowError):
         raise InputError(f"{path}: RPC-III header {key}={header[key]!r} is not a number") from None
-    if positive and not value > 0:
-        raise InputError(f"{path}: RPC-III header {key}={header[key]!r} must be positive")
+    if not math.isfinite(value) or (positive and not value > 0):
+        raise InputError(f"{path}: RPC-III header {key}={header[key]!r} must be a positive number")
     return value
 
 
+def _integer(header, key, path, positive=True) -> int:
+    """A count from the header; MTS software may write it as ``2048`` or ``2.048000E+03``."""
+    value = _number(header, key, path, float, positive)
+    if value != int(value) or abs(value) > _MAX_COUNT:
+        raise InputError(f"{path}: RPC-III header {key}={header[key]!r} is not a whole number up to {_MAX_COUNT}")
+    return int(value)
+
+
+def _layout(header, path) -> dict:
+    """Sizes of the data, checked against the file's size before anything is allocated.
+
+    Returns channels, itemsize, points per group, groups, samples (the true length: ``SAMPLES``,
+    else ``DAMPERLAB.SAMPLES``, else ``FRAMES × PTS_PER_FRAME``) and the data offset [bytes].
+    """
+    byte_order = _BYTE_ORDER.get(header["FORMAT"].upper())
+    data_type = header.get("DATA_TYPE", "SHORT_INTEGER").upper()  # MTS's default is 16-bit integers
+    if byte_order is None or data_type not in _DTYPES:
+        raise InputError(f"{path}: unsupported RPC-III FORMAT={header['FORMAT']!r} / DATA_TYPE={data_type!r} "
+                         f"(supported: {', '.join(_BYTE_ORDER)} with {', '.join(_DTYPES)})")
+    file_type = header.get("FILE_TYPE", "TIME_HISTORY").upper()
+    if file_type != "TIME_HISTORY":
+        raise InputError(f"{path}: RPC-III FILE_TYPE={header['FILE_TYPE']!r} is not a time history")
+    dtype = np.dtype(byte_order + _DTYPES[data_type])
+    count = _integer(header, "CHANNELS", path)
+    per_frame, per_group = _integer(header, "PTS_PER_FRAME", path), _integer(header, "PTS_PER_GROUP", path)
+    frames = _integer(header, "FRAMES", path)
+    points = frames * per_frame
+    groups = -(-points // per_group)
+    offset = _integer(header, "NUM_HEADER_BLOCKS", path) * BLOCK
+    needed = groups * per_group * count * dtype.itemsize
+    available = path.stat().st_size - offset
+    if needed > available:
+        raise InputError(f"{path}: truncated RPC-III data: CHANNELS={count}, FRAMES={frames}, "
+                         f"PTS_PER_FRAME={per_frame}, PTS_PER_GROUP={per_group} need {needed} bytes of "
+                         f"{data_type} data, the file has {max(available, 0)}")
+    samples = points
+    for key in ("SAMPLES", _SAMPLES_KEY):
+        if key in header:
+            samples = _integer(header, key, path)
+            if samples > points:
+                raise InputError(f"{path}: RPC-III header {key}={samples} is more than FRAMES × PTS_PER_FRAME "
+                                 f"= {points}")
+            break
+    return {"count": count, "dtype": dtype, "per_group": per_group, "groups": groups, "samples": samples,
+            "offset": offset, "data_type": data_type}
+
+
 def _channel_names(header, path) -> list[str]:
-    count = _number(header, "CHANNELS", path, int)
+    count = _layout(header, path)["count"]
     names = [header.get(f"DESC.CHAN_{n}") or f"chan_{n}" for n in range(1, count + 1)]
-    duplicates = sorted({name for name in names if names.count(name) > 1})
+    seen, duplicates = set(), set()
+    for name in names:
+        (duplicates if name in seen else seen).add(name)
     if duplicates:
-        raise InputError(f"{path}: duplicate channel description(s) DESC.CHAN_n: {', '.join(duplicates)}")
+        raise InputError(f"{path}: duplicate channel description(s) DESC.CHAN_n: {', '.join(sorted(duplicates))}")
     return names
 
 
 def _read_data(path, header) -> np.ndarray:
-    """Channel values [engineering units], shape (channels, points)."""
-    byte_order = _BYTE_ORDER.get(header["FORMAT"])
-    data_type = header.get("DATA_TYPE", "")
-    if byte_order is None or data_type not in _DTYPES:
-        raise InputError(f"{path}: unsupported RPC-III FORMAT={header['FORMAT']!r} / DATA_TYPE={data_type!r}")
-    count = _number(header, "CHANNELS", path, int)
-    per_frame, per_group = (_number(header, key, path, int) for key in ("PTS_PER_FRAME", "PTS_PER_GROUP"))
-    points = _number(header, "FRAMES", path, int) * per_frame
-    groups = math.ceil(points / per_group)
-    offset = _number(header, "NUM_HEADER_BLOCKS", path, int) * BLOCK
-    stored = np.fromfile(path, dtype=byte_order + _DTYPES[data_type], offset=offset)
-    if stored.size < groups * per_group * count:
-        raise InputError(f"{path}: truncated RPC-III data: {stored.size} values, the header needs "
-                         f"{groups * per_group * count}")
-    values = stored[:groups * per_group * count].reshape(groups, count, per_group).transpose(1, 0, 2)
-    values = values.reshape(count, groups * per_group)[:, :points].astype(float)
-    if data_type == "SHORT_INTEGER":
-        scales = [_number(header, f"SCALE.CHAN_{n}", path, float, positive=False) for n in range(1, count + 1)]
+    """Channel values [engineering units], shape (channels, samples); group padding dropped."""
+    layout = _layout(header, path)
+    count, per_group, groups = layout["count"], layout["per_group"], layout["groups"]
+    stored = np.fromfile(path, dtype=layout["dtype"], count=groups * per_group * count, offset=layout["offset"])
+    values = stored.reshape(groups, count, per_group).transpose(1, 0, 2).reshape(count, groups * per_group)
+    values = values[:, :layout["samples"]].astype(float)
+    if layout["data_type"] == "SHORT_INTEGER":
+        scales = [_number(header, f"SCALE.CHAN_{n}", path, float, positive=False) if f"SCALE.CHAN_{n}" in header
+                  else 1.0 for n in range(1, count + 1)]
         values *= np.array(scales)[:, None]
-    if _SAMPLES_KEY in header:
-        values = values[:, :min(points, _number(header, _SAMPLES_KEY, path, int))]
     return values
 
 

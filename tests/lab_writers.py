@@ -98,9 +98,9 @@ def write_mdf4(path, signals, rate, *, version="4.10", compression=0, extra_grou
         time = np.arange(n) / group_rate
         mdf.append([Signal(np.asarray(values), time, name=name, unit=unit) for name, (values, unit) in group.items()],
                    comment="damperlab test")
-    mdf.save(path, overwrite=True, compression=compression)
+    written = mdf.save(path, overwrite=True, compression=compression)  # asammdf picks .mdf for version 3
     mdf.close()
-    return Path(path)
+    return Path(written)
 
 
 def uff58_record(name, values, rate, unit, *, binary=False, func_type=1, node=1, spec=0):

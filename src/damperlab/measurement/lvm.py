@@ -26,6 +26,9 @@ from .types import Measurement
 MAGIC = "LabVIEW Measurement"
 END = "***End_of_Header***"
 SEPARATORS = {"tab": "\t", "comma": ","}
+SEGMENT_KEYS = ("Channels", "Samples", "Date", "Time", "Y_Unit_Label", "X_Dimension", "X0", "Delta_X", END,
+                "X_Value", "Notes", "Test_Name", "Test_Numbers", "UUT_Part_Number", "UUT_Serial_Number",
+                "UUT_Name", "UUT_Model_Number", "UUT_Lot_Number", "Operator")  # lines that start a header
 
 
 def read_lvm(path, *, channels=None, units=None, rate=None) -> Measurement:
@@ -170,15 +173,9 @@ def _segment(lines, position, separator, decimal, path, number):
 
 
 def _is_data(line, separator):
-    """Whether a line is a data row: its first non-empty field is a number."""
-    first = next((field.strip() for field in line.split(separator) if field.strip()), None)
-    if first is None:
-        return False
-    try:
-        float(first.replace(",", "."))
-    except ValueError:
-        return False
-    return True
+    """Whether a line is a data row: not blank and not the start of a channel header."""
+    fields = [field.strip() for field in line.split(separator)]
+    return any(fields) and fields[0] not in SEGMENT_KEYS
 
 
 def _numbers(rows, separator, decimal, width, where, first_line):

@@ -1,10 +1,8 @@
 """Property tests of the parameter loader (issue 9): mutated valid files give a clean
 InputError or a valid set, and ``params export`` → load is lossless for any accepted value."""
 
-import re
 import signal
 from contextlib import contextmanager
-from importlib import resources
 
 import pytest
 from hypothesis import HealthCheck, assume, event, given, settings
@@ -14,32 +12,10 @@ import damperlab as dl
 from damperlab.parameters import field_info, load_parameters, parameter_hash, to_toml
 from damperlab.parameters.schema import RANGES
 
+from parameter_mutations import mutate
+
 P = dl.default_parameters()
 FLAT = dl.flatten(P)
-BASE = resources.files("damperlab.parameters").joinpath("data/czop_wszolek.toml").read_bytes()
-PARTIAL = b"""name = "rig 7"
-[damper.geometry]
-gas_pressure = { value = 5, unit = "bar", source = "charge sheet" }
-tube_mass = 1.5
-[damper.valves.piston_rebound]
-kind = "parametric"
-pressure_unit = "bar"
-bleed_area = 2e-7
-discharge_coefficient = 0.7
-crack_pressure = 10
-disc_area_gradient = 1e-7
-max_disc_area = 5e-6
-laminar_pressure = 0.2
-max_pressure = 200
-[test]
-duration = { value = 2000, unit = "ms" }
-seed = 3
-"""
-REPLACEMENTS = [b'"text"', b"true", b"[1, 2]", b"{}", b'{ value = 1, unit = "bar" }', b"1979-05-27", b"9" * 400,
-                b"1e308", b"-0.0", b"nan", b"-inf", '"é\\n"'.encode(), b"[[1]]", b"{ value = {} }", b"{ kind = {} }",
-                b"0", b"-1", b"1e-320", b'"8 bar"', b'{ value = 5, unit = "kg" }', b'{ value = 5, source = "a\\nb" }',
-                b"[]", b'{ value = 5, unit = "degC" }', b"0x7fffffffffffffff", b'"\\u0000"', b"[0.0, 1e400]"]
-NUMBER = re.compile(rb"(?<![\w.])-?\d+(\.\d+)?([eE][-+]?\d+)?")
 TIME_LIMIT = 5  # [s] per case: longer is a hang
 
 
@@ -56,37 +32,30 @@ def time_limit(seconds):
         signal.signal(signal.SIGALRM, old)
 
 
+class HypothesisChooser:
+    """The chooser of :func:`parameter_mutations.mutate` over Hypothesis' ``draw``."""
+
+    def __init__(self, draw):
+        self.draw = draw
+
+    def integer(self, lo, hi):
+        return self.draw(st.integers(lo, hi))
+
+    def pick(self, seq):
+        return self.draw(st.sampled_from(list(seq)))
+
+    def binary(self, n_max):
+        return self.draw(st.binary(min_size=1, max_size=n_max))
+
+    def text(self, n_max):
+        return self.draw(st.text(min_size=1, max_size=n_max))
+
+
 @st.composite
 def mutated_file(draw):
-    data = bytearray(draw(st.sampled_from([BASE, PARTIAL])))
-    how = draw(st.sampled_from(["flip", "truncate", "insert", "swap", "huge", "unicode", "lines"]))
+    how, data = mutate(HypothesisChooser(draw))
     event(f"mutation: {how}")
-    if how == "flip":
-        for _ in range(draw(st.integers(1, 8))):
-            i = draw(st.integers(0, len(data) - 1))
-            data[i] ^= draw(st.integers(1, 255))
-    elif how == "truncate":
-        data = data[:draw(st.integers(0, len(data)))]
-    elif how == "insert":
-        i = draw(st.integers(0, len(data)))
-        data[i:i] = draw(st.binary(min_size=1, max_size=20))
-    elif how == "unicode":
-        i = draw(st.integers(0, len(data)))
-        data[i:i] = draw(st.text(min_size=1, max_size=20)).encode("utf-8", "surrogatepass")
-    else:
-        lines = bytes(data).split(b"\n")
-        assignments = [k for k, line in enumerate(lines) if b" = " in line]
-        k = draw(st.sampled_from(assignments))
-        key, _, value = lines[k].partition(b" = ")
-        if how == "swap":
-            lines[k] = key + b" = " + draw(st.sampled_from(REPLACEMENTS))
-        elif how == "huge":
-            huge = draw(st.sampled_from([b"1e300", b"-1e300", b"1e-300", b"9" * 30, b"1" + b"0" * 400, b"4e-324"]))
-            lines[k] = key + b" = " + NUMBER.sub(huge, value, count=1)
-        else:  # delete or duplicate a line
-            lines[k:k + 1] = [] if draw(st.booleans()) else [lines[k], lines[k]]
-        data = bytearray(b"\n".join(lines))
-    return bytes(data)
+    return data
 
 
 def check_round_trip(params, folder):

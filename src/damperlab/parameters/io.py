@@ -311,9 +311,14 @@ def default_parameters() -> Parameters:
 def replace(params: Parameters, updates: Mapping[str, Any], *, source: str = "replace()") -> Parameters:
     """A copy of ``params`` with values changed by dotted path.
 
+    A value is plain (SI), ``{"value": v, "unit": u}`` (converted, see
+    :mod:`damperlab.parameters.quantities`) or, for a section such as a whole valve, a table
+    as in TOML. ``"name"`` renames the set. Unknown paths are refused with the nearest one.
+
     Examples
     --------
     >>> p = replace(default_parameters(), {"damper.topmount.stiffness": 2.0e5})
+    >>> p = replace(p, {"damper.geometry.gas_pressure": {"value": 8, "unit": "bar"}, "name": "mine"})
     """
     name = params.name
     nested: dict[str, Any] = {}

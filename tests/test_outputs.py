@@ -35,6 +35,7 @@ def test_safe_name_keeps_a_name_inside_its_folder():
         name = safe_name(hostile)
         assert name and "/" not in name and "\\" not in name and not name.startswith(".")
     assert safe_name("low") == "low" and safe_name("high_0.7-1.3") == "high_0.7-1.3"
+    assert safe_name("x/../../../../ESCAPED") == "x_ESCAPED"
 
 
 def test_writer_refuses_a_path_outside_the_open_output_folder(tmp_path):

@@ -27,17 +27,18 @@ from .errors import InputError
 MANIFEST = "manifest.json"
 _TMP = re.compile(r"\.[A-Za-z0-9_]{8}\.tmp$")  # the names mkstemp gives in replace_into
 _UNSAFE = re.compile(r"[^A-Za-z0-9._+-]+")
+_DOTS = re.compile(r"\.{2,}")
 _STACK: list["OutputFolder"] = []  # open output folders, innermost last (a list: writer threads see it)
 
 
 def safe_name(text: Any, max_length: int = 80) -> str:
     """``text`` as one safe file-name component.
 
-    Runs of characters other than ASCII letters, digits and ``._+-`` become ``_``; leading
-    dots are dropped (no ``..``, no hidden files); empty becomes ``_``. E.g.
-    ``"x/../../ESCAPED"`` → ``"x_.._.._ESCAPED"``, which stays inside its folder.
+    Runs of characters other than ASCII letters, digits and ``._+-``, and runs of two or more
+    dots, become one ``_``; leading dots are dropped (no hidden files); empty becomes ``_``.
+    E.g. ``"x/../../ESCAPED"`` → ``"x_ESCAPED"``, which stays inside its folder.
     """
-    name = _UNSAFE.sub("_", str(text)).lstrip(".")[:max_length]
+    name = re.sub(r"_+", "_", _UNSAFE.sub("_", _DOTS.sub("_", str(text)))).lstrip(".")[:max_length]
     return name or "_"
 
 

@@ -81,10 +81,11 @@ def parse_csv(path, *, delimiter=None, decimal=None) -> RawRecord:
     content = [i for i, line in enumerate(lines) if line.strip() and not line.lstrip().startswith("#")]
     if not content:
         raise InputError(f"{path}: empty file (no header row)")
-    layout = _detect(lines, content, delimiter, decimal, path)
-    delimiter, decimal, n_fields, start = layout
+    forced = delimiter is not None or decimal is not None
+    delimiter, decimal, n_fields, start = _detect(lines, content, delimiter, decimal, path)
     if start is None:
-        raise InputError(f"{path}: no data rows below the header")
+        raise InputError(f"{path}: no data rows below the header" + (
+            f" (read with {DELIMITERS[delimiter]} delimiter and decimal {decimal!r}, as forced)" if forced else ""))
     before = [i for i in content if i < start]
     if not before:
         raise InputError(f"{path}: no header row above the data (line {start + 1}); "

@@ -45,7 +45,7 @@ def netcdf_files(tmp_path_factory):
         ["synthesize", *short, "--out", str(measurement)],
         ["calibrate", "--measurement", str(measurement), *short, "--free", "damper.topmount.damping",
          "--max-iterations", "1", "--workers", "1", "--no-figures", "--out", str(root / "calibration")],
-        ["sensitivity", "--study", str(root / "study.toml"), *short, "--workers", "1", "--no-figures",
+        ["sensitivity", "--study", str(root / "study.toml"), *short, "--scheduler", "serial", "--no-figures",
          "--out", str(root / "sensitivity")],
         ["fv", "--programme", "quick", "--no-progress", "--no-figures", "--out", str(root / "fv")],
     ]

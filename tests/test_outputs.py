@@ -74,7 +74,7 @@ def test_sensitivity_range_name_cannot_escape_out(tmp_path, monkeypatch):
     work.mkdir(parents=True)
     (work / "study.toml").write_text(EVIL_STUDY)
     monkeypatch.chdir(work)
-    code = main(["sensitivity", "--study", "study.toml", "--out", "D", "--workers", "1", "--no-progress",
+    code = main(["sensitivity", "--study", "study.toml", "--out", "D", "--scheduler", "serial", "--no-progress",
                  "--set", "test.duration=1.0"])
     assert code == 0
     written = {p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*") if p.is_file()}
@@ -88,7 +88,7 @@ def test_sensitivity_range_name_cannot_escape_out(tmp_path, monkeypatch):
         assert hashlib.sha256(data).hexdigest() == entry["sha256"] and len(data) == entry["bytes"]
     assert manifest["command_line"][:2] == ["damperlab", "sensitivity"] and manifest["parameter_hash"]
     # a study resumes into its own folder: the same command again is accepted, nothing recomputed
-    assert main(["sensitivity", "--study", "study.toml", "--out", "D", "--workers", "1", "--no-progress",
+    assert main(["sensitivity", "--study", "study.toml", "--out", "D", "--scheduler", "serial", "--no-progress",
                  "--set", "test.duration=1.0", "--no-figures"]) == 0
     again = json.loads((work / "D" / "manifest.json").read_text())
     assert {f["path"] for f in again["files"]} == {f["path"] for f in manifest["files"]}

@@ -10,6 +10,7 @@ size. :func:`fit_budget` scales further down when the figures exceed a byte budg
 from __future__ import annotations
 
 import base64
+import hashlib
 import io
 from dataclasses import dataclass
 from pathlib import Path
@@ -100,10 +101,12 @@ def fit_budget(pictures: list[Picture], budget: int = BUDGET) -> int:
     Returns the total size [bytes] of the embedded PNGs.
     """
     scale = 1.0
+    done: dict[tuple[int, bytes], bytes] = {}  # the same figure given twice is compressed once
     while True:
         width = int(MAX_WIDTH * scale)
         for p in pictures:
-            p.data = compress(p.source, width)
+            key = (width, hashlib.sha256(p.source).digest())
+            p.data = done[key] if key in done else done.setdefault(key, compress(p.source, width))
         total = sum(len(p.data) for p in pictures)
         if total <= budget or scale <= MIN_SCALE:
             return total

@@ -76,7 +76,7 @@ def calibrate_section(folders: Sequence[OutputFolder], story: Story) -> Section:
             names = [short(p) for p in free]
             blocks.append(Table.of(f"Parameter correlation at the estimate ({f.label})", ["", *names],
                                    [[names[i], *row] for i, row in enumerate(corr)], digits=2))
-            strong = [(names[i], names[j], corr[i][j]) for i in range(len(names)) for j in range(i)
+            strong = [(names[j], names[i], corr[i][j]) for i in range(len(names)) for j in range(i)
                       if corr[i][j] is not None and abs(corr[i][j]) > 0.9]
             for a, b, r in strong:
                 story.verdict("correlation", "warn", f"{f.label}: {a} and {b} are correlated (r = {r:+.2f}); the data "

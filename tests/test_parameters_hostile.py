@@ -98,6 +98,8 @@ def test_parametric_valve_pressure_unit_is_honoured(tmp_path):
     ('[test]\nseed = {value = 3, unit = "s"}\n', "test.seed has no unit"),
     ('[damper.geometry]\ngas_pressure = {value = 5, unit = 5}\n', "unit must be a string"),
     ('[damper.valves.piston_rebound]\nkind = "table"\ndelta_p = "0123"\nflow = "0123"\n', "expected a list of numbers"),
+    ('[damper.topmount]\nstiffness = {value = {x = {value = 1, unit = "m"}}}\n', "is a value, not a section"),
+    ('[damper.geometry]\ngas_pressure = {value = {}, unit = "bar"}\n', "a unit belongs to a value"),
 ])
 def test_unit_that_would_be_ignored_is_refused(tmp_path, text, needle):
     (tmp_path / "v.csv").write_text("delta_p [bar],flow [l/min]\n0,0\n5,1.3\n")
@@ -135,6 +137,7 @@ def test_every_numeric_field_has_a_plausible_range_with_a_reason():
     assert needed <= set(RANGES)
     for key, (low, high, why) in RANGES.items():
         assert low < high and len(why) > 5, key
+    assert field_info("damper.geometry.tube_mass")["range"] == RANGES["Geometry.tube_mass"]
     for path, value in dl.flatten(P).items():  # the paper's set is plausible
         if path in UNIT_LEAVES:
             low, high, _ = RANGES[".".join(section_of(path))]

@@ -27,8 +27,8 @@ from .._files import write_text
 from ..errors import InputError, ParameterError
 from .derived import derive
 from .quantities import to_si
-from .schema import (MAX_NAME_LENGTH, MAX_SOURCE_LENGTH, Damper, ParametricValve, Parameters, ValveTable, Valves,
-                     check_text)
+from .schema import (MAX_NAME_LENGTH, MAX_SOURCE_LENGTH, RANGES, Damper, ParametricValve, Parameters, ValveTable,
+                     Valves, check_text)
 from .valve_io import VALVE_EDGE_KEYS as _VALVE_EDGE_KEYS
 from .valve_io import VALVE_KINDS as _VALVE_KINDS
 from .valve_io import convert_valve_units, read_valve_csv
@@ -40,7 +40,8 @@ MAX_FILE_BYTES = 16 * 2 ** 20  # a parameter file with five 10,000-point valve t
 
 # --------------------------------------------------------------------------- schema walking
 
-def _field_types(cls: type) -> dict[str, Any]:
+@functools.lru_cache(maxsize=None)
+def _field_types(cls: type) -> dict[str, Any]:  # cached: get_type_hints dominated replace() (read-only use)
     return typing.get_type_hints(cls)
 
 
@@ -85,18 +86,25 @@ def _flatten_into(flat: dict[str, Any], path: str, value: Any) -> None:
 
 
 def field_info(path: str) -> dict[str, Any]:
-    """Unit and meaning of the field at a dotted path (``{"unit": …, "doc": …}``)."""
+    """Unit, meaning and plausible range of the field at a dotted path.
+
+    Returns ``{"unit": …, "doc": …, "range": (lowest, highest, why) or None}``; the range is
+    :data:`damperlab.parameters.schema.RANGES`' row (None for sections and text fields).
+    """
     cls: Any = Parameters
     parts = path.split(".")
     for i, part in enumerate(parts):
         if _is_valve(cls):
             cls = ValveTable if part in {f.name for f in dataclasses.fields(ValveTable)} else ParametricValve
+        if not _is_section(cls):
+            raise ParameterError(f"{'.'.join(parts[:i])} is a value, not a section: {path!r} is not a parameter")
         fmap = {f.name: f for f in dataclasses.fields(cls)}
         if part not in fmap:
             raise ParameterError(_unknown(".".join(parts[:i + 1]), part, list(fmap)))
         f = fmap[part]
         if i == len(parts) - 1:
-            return {"unit": f.metadata.get("unit", f.metadata.get("unit_array", "")), "doc": f.metadata.get("doc", "")}
+            return {"unit": f.metadata.get("unit", f.metadata.get("unit_array", "")), "doc": f.metadata.get("doc", ""),
+                    "range": RANGES.get(f"{cls.__name__}.{part}")}
         cls = _field_types(cls)[part]
     raise ParameterError(f"{path}: not a parameter")
 

@@ -98,6 +98,9 @@ class SimulationResult:
             if not resolution > 0:
                 raise InputError(f"psd resolution {resolution!r} Hz: must be positive")
             nperseg = int(round(fs / resolution))
+        if resolution is not None and nperseg > len(self.time):
+            raise InputError(f"psd resolution {resolution:g} Hz needs a record of at least {1 / resolution:g} s; "
+                             f"this one has {len(self.time) / fs:g} s")
         n = min(int(nperseg or 512), len(self.time))
         f, p = welch_psd(self[signal], fs, nperseg=n)
         keep = f <= f_max if f_max is not None else slice(None)

@@ -23,7 +23,8 @@ from damperlab.app.export import cli_command, safe_path
 from damperlab.app.server import create_app, is_loopback, serve
 from damperlab.cli import main
 from damperlab.errors import InputError
-from damperlab.fv import fv_from_model
+from damperlab.fv import FVTarget, compare_to_target, fv_from_model
+from damperlab.fv.quick import PEAK_KEYS, compare_peaks, fv_peaks
 from starlette.testclient import TestClient
 
 STIFFNESS = "damper.topmount.stiffness"
@@ -214,6 +215,19 @@ def test_monte_carlo_endpoint_with_progress(client):
     assert top["path"] == STIFFNESS  # the topmount drives the 50-500 Hz level (paper Table 4)
     levels = np.array(res["levels_dB"])[:, res["band"]]
     assert np.corrcoef(dev[:, 0], levels)[0, 1] > 0.9
+
+
+def test_fv_peaks_are_those_of_fv_from_model():
+    """The fast F–v path gives the peaks and band rows of the full characterisation, bit for bit."""
+    base = dl.default_parameters()
+    target = FVTarget.from_result(fv_from_model(base, "quick"))
+    for p in (base, dl.replace(base, {STIFFNESS: 1.4e5, "damper.valves.piston_rebound.flow_scale": 1.2,
+                                      "damper.geometry.gas_pressure": 6e5})):
+        full = fv_from_model(p, "quick")
+        peaks = fv_peaks(p, "quick")
+        for key in PEAK_KEYS:
+            np.testing.assert_array_equal(peaks[key], full.with_convention("rebound-positive")[key], err_msg=key)
+        assert compare_peaks(peaks, target) == [r for r in compare_to_target(full, target) if r["direction"] != "gas"]
 
 
 def test_quick_fv_programme_matches_the_full_ladder():

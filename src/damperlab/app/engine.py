@@ -2,23 +2,30 @@
 
 :class:`Evaluator` holds the baseline (the design the app started from) and turns a parameter
 set into a JSON-ready *view*. The F–v ladder is the ``"quick"`` programme (one analysed cycle
-per point, as the design optimisation uses) and is cached per damper design: drive changes
-(``test.*`` other than the settling time) do not re-run it.
+per point, as the design optimisation uses), run by :func:`damperlab.fv.quick.fv_peaks` (the
+peaks of ``fv_from_model``, without its accuracy re-runs) and cached per damper design: drive changes
+(``test.*`` other than the settling time) do not re-run it. The ladder runs in a worker
+process while this one runs the random test, so on two cores a change costs the longer of the
+two, not their sum.
 """
 
 from __future__ import annotations
 
 import inspect
 import math
+import multiprocessing
 import threading
 import time
 from collections import OrderedDict
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 import numpy as np
 
 from ..drives import RandomDrive
-from ..fv import FVTarget, compare_to_target, fv_from_model
+from ..fv import FVTarget, fv_from_model
+from ..fv.quick import compare_peaks, fv_peaks
 from ..parameters import Parameters, flatten, parameter_hash
 from ..sensitivity.factors import DEFAULT_BANDS
 from ..simulation import simulate
@@ -57,24 +64,52 @@ class Evaluator:
         The reference design (the PSD, band table and F–v band refer to it).
     """
 
-    def __init__(self, baseline: Parameters):
+    def __init__(self, baseline: Parameters, *, parallel: bool = True):
         self.baseline = baseline
         self._fv_cache: OrderedDict[str, Any] = OrderedDict()
         self._lock = threading.Lock()
-        self._base = self._compute(baseline)
-        self.target = FVTarget.from_result(self._base["fv_result"], relative_tolerance=RELATIVE_TOLERANCE,
+        self._pool = None
+        self._parallel = parallel
+        self.target = FVTarget.from_result(fv_from_model(baseline, FV_PROGRAMME), relative_tolerance=RELATIVE_TOLERANCE,
                                            name="baseline F-v ±10 %")
+        self._base = self._compute(baseline)
         self.baseline_view = self.view(baseline)
 
     # ------------------------------------------------------------------ pieces
-    def fv(self, params: Parameters):
-        """The F–v characterisation of ``params`` (cached per damper design)."""
+    def close(self) -> None:
+        """Stop the F–v worker process."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = None
+
+    def _submit_fv(self, params: Parameters):
+        """A future of the F–v of ``params`` in the worker process, or None (cached, or no worker)."""
+        if not self._parallel or fv_key(params) in self._fv_cache:
+            return None
+        try:
+            if self._pool is None:
+                self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork"))
+            return self._pool.submit(fv_peaks, params, FV_PROGRAMME)
+        except (OSError, RuntimeError, ValueError):  # no worker to be had: the F–v runs here
+            self._parallel = False
+            return None
+
+    def fv(self, params: Parameters, future=None):
+        """Peak F–v points of ``params`` (:func:`damperlab.fv.quick.fv_peaks`, cached per damper design)
+        and whether they came from the cache."""
         key = fv_key(params)
         with self._lock:
             if key in self._fv_cache:
                 self._fv_cache.move_to_end(key)
                 return self._fv_cache[key], True
-        result = fv_from_model(params, FV_PROGRAMME)
+        result = None
+        if future is not None:
+            try:
+                result = future.result()
+            except BrokenProcessPool:  # the worker died: start afresh next time, run this one here
+                self._pool = None
+        if result is None:
+            result = fv_peaks(params, FV_PROGRAMME)
         with self._lock:
             self._fv_cache[key] = result
             while len(self._fv_cache) > FV_CACHE_SIZE:
@@ -83,15 +118,21 @@ class Evaluator:
 
     def _compute(self, params: Parameters) -> dict[str, Any]:
         t0 = time.perf_counter()
-        result = simulate(params, RandomDrive.from_test(params.test), **_simulate_options())
+        future = self._submit_fv(params)
+        try:
+            result = simulate(params, RandomDrive.from_test(params.test), **_simulate_options())
+        except BaseException:
+            if future is not None:
+                future.cancel()
+            raise
         t1 = time.perf_counter()
-        fv_result, cached = self.fv(params)
+        peaks, cached = self.fv(params, future)
         t2 = time.perf_counter()
         acc = result["rod_acceleration"]
         f, psd = welch_psd(acc, result.sample_rate)
-        return {"result": result, "f": f, "psd": psd, "fv_result": fv_result, "fv_cached": cached,
+        return {"result": result, "f": f, "psd": psd, "peaks": peaks, "fv_cached": cached,
                 "band_rms": band_rms(f, psd, [(lo, hi) for _, lo, hi in BANDS]),
-                "timing": {"simulate_s": t1 - t0, "fv_s": t2 - t1}}
+                "timing": {"simulate_s": t1 - t0, "fv_wait_s": t2 - t1, "fv_parallel": future is not None}}
 
     # ------------------------------------------------------------------ the view
     def view(self, params: Parameters, changes: dict | None = None) -> dict[str, Any]:
@@ -110,9 +151,8 @@ class Evaluator:
         bands = [{"name": name, "low": lo, "high": hi, "baseline_rms": float(b), "rms": float(c),
                   "change_dB": float(20 * math.log10(c / b)) if b > 0 and c > 0 else None}
                  for (name, lo, hi), b, c in zip(BANDS, base["band_rms"], now["band_rms"])]
-        rows = compare_to_target(now["fv_result"], self.target)
         fv_rows = [{**r, "margin_N": float(r["tolerance"] - abs(r["deviation"])),
-                    "margin": float(1.0 - abs(r["normalised"]))} for r in rows if r["direction"] != "gas"]
+                    "margin": float(1.0 - abs(r["normalised"]))} for r in compare_peaks(now["peaks"], self.target)]
         worst = min(fv_rows, key=lambda r: r["margin"])
         rate = now["result"].sample_rate
         i0, i1 = (int(round(t * rate)) for t in TIME_WINDOW)

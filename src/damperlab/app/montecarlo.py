@@ -19,7 +19,8 @@ import numpy as np
 from ..drives import RandomDrive
 from ..errors import InputError
 from ..executor import make_executor
-from ..fv import FVTarget, compare_to_target, fv_from_model
+from ..fv import FVTarget
+from ..fv.quick import compare_peaks, fv_peaks
 from ..parameters import Parameters, flatten, replace
 from ..simulation import simulate
 from ..spectra import band_rms, welch_psd
@@ -67,7 +68,7 @@ def part_response(params: Parameters, target: FVTarget, duration: float | None, 
         drive = RandomDrive(duration=duration, rms=drive.rms, band=drive.band, seed=drive.seed)
     acc = simulate(part, drive, **_simulate_options())["rod_acceleration"]
     f, psd = welch_psd(acc, part.test.output_rate)
-    rows = [r for r in compare_to_target(fv_from_model(part, FV_PROGRAMME), target) if r["direction"] != "gas"]
+    rows = compare_peaks(fv_peaks(part, FV_PROGRAMME), target)
     return {"band_rms": [float(v) for v in band_rms(f, psd, [(lo, hi) for _, lo, hi in BANDS])],
             "normalised": [float(r["normalised"]) for r in rows]}
 

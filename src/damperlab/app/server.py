@@ -17,6 +17,7 @@ the ``--set`` validation); file names through :func:`damperlab.app.export.safe_p
 
 from __future__ import annotations
 
+import contextlib
 import hmac
 import ipaddress
 import json
@@ -293,7 +294,12 @@ def create_app(params: Parameters | None = None, *, params_file: str | None = No
               Route("/api/export", _guarded(export), methods=["POST"]),
               Route("/api/montecarlo", _guarded(montecarlo_start), methods=["POST"]),
               Route("/api/montecarlo/status", montecarlo_status)]
-    app = Starlette(routes=routes)
+    @contextlib.asynccontextmanager
+    async def lifespan(_app):
+        yield
+        state.evaluator.close()
+
+    app = Starlette(routes=routes, lifespan=lifespan)
     app.state.damperlab = state
     return Guard(app, token)
 

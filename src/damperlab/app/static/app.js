@@ -160,7 +160,8 @@
     app.view = v;
     drawPsd(v); drawFv(v); drawTables(v); drawTime(v);
     const tm = v.timing;
-    $("#timing").textContent = `simulation ${tm.simulate_s.toFixed(3)} s, F–v ${tm.fv_s.toFixed(3)} s` +
+    $("#timing").textContent = `random test ${tm.simulate_s.toFixed(3)} s, F–v ${v.fv.cached ? "cached" :
+      (tm.fv_parallel ? "in parallel, " + tm.fv_wait_s.toFixed(3) + " s longer" : tm.fv_wait_s.toFixed(3) + " s")}` +
       (app.lastRoundTrip ? `, round trip ${app.lastRoundTrip.toFixed(3)} s` : "");
     app.serial += 1;
     document.body.dataset.serial = String(app.serial);
@@ -238,6 +239,10 @@
       app.lastRoundTrip = (performance.now() - t0) / 1000;
       app.good = values;
       showError("");
+      for (const box of document.querySelectorAll("input.number.invalid")) {  // back to the value in effect
+        const c = app.controls.find((k) => k.path === box.closest("tr").dataset.path);
+        setDisplayed(c, c.path in values ? values[c.path] : c.value);
+      }
       draw(v);
     } catch (err) {
       showError(err.message + " — the last good view is kept");

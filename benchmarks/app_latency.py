@@ -1,0 +1,141 @@
+"""Latency of the what-if page and time of its tolerance Monte Carlo.
+
+1. Control change → updated PSD and F–v data: the app runs on a local port, headless Chromium
+   (Debian's /usr/bin/chromium through Playwright) opens the page, and each of ``--changes``
+   topmount-stiffness values is typed into its box; the time from the change event to the
+   page's next drawn view (PSD, band table, F–v check and time window redrawn) is measured
+   in the page (``performance.now()``). Each value is new, so every change runs the random
+   test and the F–v ladder (no cache hit). Without Chromium the same requests are timed over
+   HTTP from Python (``--http``), which leaves out only the drawing.
+2. The tolerance Monte Carlo of the page's default tolerances, ``--runs`` parts (default 200)
+   on 2 worker processes, with the page's default 2 s test window (the 10 s window with
+   ``--mc-duration 10``).
+
+Targets: median latency ≤ 0.5 s; 200 parts ≤ 30 s on 2 cores. Run with::
+
+    .venv/bin/python benchmarks/app_latency.py [--changes 15] [--runs 200] [--http]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import socket
+import statistics
+import sys
+import threading
+import time
+import urllib.request
+from pathlib import Path
+
+import damperlab as dl
+from damperlab.app import controls as ctl
+from damperlab.app.engine import Evaluator
+from damperlab.app.montecarlo import DEFAULT_DURATION, run_monte_carlo
+from damperlab.app.server import create_app
+
+CHROMIUM = Path("/usr/bin/chromium")
+ARGS = ["--no-sandbox", "--headless", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+        "--disable-sync", "--no-first-run"]
+
+
+def start_server(workdir: str):
+    import uvicorn
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    server = uvicorn.Server(uvicorn.Config(create_app(workdir=workdir, workers=2), host="127.0.0.1", port=port,
+                                           log_level="error"))
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    while not server.started:
+        time.sleep(0.05)
+    return server, thread, f"http://127.0.0.1:{port}/"
+
+
+def stiffness_values(n: int) -> list[float]:
+    return [1.9e5 * (0.8 + 0.4 * i / max(n - 1, 1)) + 7.0 for i in range(n)]  # all distinct, none the baseline
+
+
+def browser_latency(url: str, values: list[float]) -> tuple[list[float], list[dict]]:
+    from playwright.sync_api import sync_playwright
+
+    times, timings = [], []
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
+        page = browser.new_context(bypass_csp=True).new_page()
+        page.goto(url)
+        page.wait_for_selector("body[data-ready='1']", timeout=60000)
+        box = page.locator("tr[data-path='damper.topmount.stiffness'] input.number")
+        for value in values:
+            serial = int(page.evaluate("document.body.dataset.serial"))
+            box.fill(f"{value / 1e3:.6g}")
+            page.evaluate("""() => { window.__t0 = performance.now();
+                const box = document.querySelector("tr[data-path='damper.topmount.stiffness'] input.number");
+                box.dispatchEvent(new Event('change')); }""")
+            page.wait_for_function(f"Number(document.body.dataset.serial) > {serial}", timeout=60000)
+            times.append(page.evaluate("(performance.now() - window.__t0) / 1000"))
+            timings.append(page.evaluate("window.damperlab.view.timing"))
+        browser.close()
+    return times, timings
+
+
+def http_latency(url: str, values: list[float]) -> tuple[list[float], list[dict]]:
+    times, timings = [], []
+    for value in values:
+        body = json.dumps({"values": {"damper.topmount.stiffness": value}}).encode()
+        request = urllib.request.Request(url + "api/view", body, {"Content-Type": "application/json"})
+        start = time.perf_counter()
+        view = json.loads(urllib.request.urlopen(request, timeout=60).read())
+        times.append(time.perf_counter() - start)
+        timings.append(view["timing"])
+    return times, timings
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--changes", type=int, default=15)
+    parser.add_argument("--runs", type=int, default=200)
+    parser.add_argument("--mc-duration", type=float, default=DEFAULT_DURATION)
+    parser.add_argument("--http", action="store_true", help="time the requests from Python instead of the browser")
+    args = parser.parse_args()
+    import tempfile
+
+    dl.simulate(dl.default_parameters(), dl.RandomDrive(duration=0.1))  # compile or load the model first
+    with tempfile.TemporaryDirectory(prefix="damperlab-app-bench-") as workdir:
+        server, thread, url = start_server(workdir)
+        try:
+            use_browser = CHROMIUM.exists() and not args.http
+            how = "browser (change event -> view drawn)" if use_browser else "HTTP (request -> JSON view)"
+            times, timings = (browser_latency if use_browser else http_latency)(url, stiffness_values(args.changes))
+        finally:
+            server.should_exit = True
+            thread.join(10)
+    sim = statistics.median(t["simulate_s"] for t in timings)
+    fv = statistics.median(t["fv_wait_s"] for t in timings)
+    print(f"latency, {how}, {len(times)} topmount changes: median {statistics.median(times):.3f} s, "
+          f"min {min(times):.3f} s, max {max(times):.3f} s (target <= 0.5 s)")
+    print(f"  inside: random test {sim:.3f} s, then waiting for the F-v ladder (a worker process) {fv:.3f} s "
+          f"(medians; F-v cache hits: "
+          f"{sum(t['fv_cached'] for t in timings)} of {len(timings)} cached)")
+
+    params = dl.default_parameters()
+    evaluator = Evaluator(params)
+    tolerances = {c["path"]: {"tolerance": c["tolerance"], "distribution": c["distribution"]}
+                  for c in ctl.describe(params) if c["group"] != "Drive"}
+    start = time.perf_counter()
+    result = run_monte_carlo(params, params, evaluator.target, tolerances, n=args.runs, workers=2,
+                             duration=args.mc_duration)
+    wall = time.perf_counter() - start
+    print(f"Monte Carlo: {args.runs} parts ({len(result['factors'])} toleranced factors, {args.mc_duration:g} s test "
+          f"window, F-v ladder 'quick') on 2 workers: {wall:.1f} s (target <= 30 s); {result['failed']} failed; "
+          f"inside the F-v band {100 * result['share_inside_fv']:.1f} %, 50-500 Hz at most +1 dB "
+          f"{100 * result['share_under_target']:.1f} %")
+    top = result["drivers"]["level_dB"]["factors"][0]
+    print(f"  top driver of the 50-500 Hz level: {top['path']} ({100 * top['share']:.1f} % of the variance)")
+    sys.stdout.flush()
+
+
+if __name__ == "__main__":
+    main()

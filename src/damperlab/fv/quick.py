@@ -1,0 +1,94 @@
+"""Peak F–v points of the model, fast: the ladder of :func:`~damperlab.fv.fv_from_model` reduced to
+what a tolerance band check needs.
+
+The same sine tests on the tester (same drive, settling, rate and substeps per point) and the
+same cycle analysis (:func:`damperlab.fv.signals.analyse_cycle`), so the peak forces and
+velocities are those of :func:`~damperlab.fv.fv_from_model` (a test holds them equal); what is
+left out is what the check does not need: the solver's built-in accuracy re-run of each point
+(about 40–70 % of the ladder's cost), the loops, energies and the result object. Used by the
+what-if page (``damperlab app``) on every change and by its tolerance Monte Carlo.
+"""
+
+from __future__ import annotations
+
+import inspect
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ..parameters import Parameters, derive
+from ..simulation import simulate
+from .characterise import PHASE_POINTS, STROKE_MARGIN
+from .programme import FVProgramme, load_programme
+from .signals import analyse_cycle, find_reversals
+from .target import FVTarget
+
+PEAK_KEYS = ("rebound_force", "compression_force", "rebound_velocity", "compression_velocity")
+
+
+def _options() -> dict:
+    return {"accuracy_estimate": False} if "accuracy_estimate" in inspect.signature(simulate).parameters else {}
+
+
+def fv_peaks(params: Parameters, programme: FVProgramme | str = "quick") -> dict[str, np.ndarray]:
+    """Peak forces [N] and velocities [m/s] per ladder point, rebound-positive, mean over the cycles.
+
+    Parameters
+    ----------
+    params : Parameters
+        Damper and tester.
+    programme : FVProgramme or str
+        The ladder, or a preset name / TOML path; default ``"quick"`` (one cycle per point).
+
+    Returns
+    -------
+    dict
+        ``rebound_force``, ``compression_force`` [N] and ``rebound_velocity``,
+        ``compression_velocity`` [m/s], one value per point (arrays).
+
+    Raises
+    ------
+    InputError
+        If an amplitude would drive the piston beyond 90 % of the stroke limits.
+    SimulationError
+        If a simulation fails.
+    """
+    if isinstance(programme, (str, Path)):
+        programme = load_programme(programme)
+    limits = derive(params)
+    limit = STROKE_MARGIN * min(-limits.rebound_stroke_limit, limits.compression_stroke_limit)
+    if max(programme.amplitudes) > limit:
+        raise InputError(f"F–v programme {programme.name!r}: amplitude {max(programme.amplitudes):.4g} m exceeds "
+                         f"{STROKE_MARGIN:.0%} of the damper's stroke limit ({limit / STROKE_MARGIN:.4g} m)")
+    out = {k: np.empty(programme.n_points) for k in PEAK_KEYS}
+    options = _options()
+    for i in range(programme.n_points):
+        result = simulate(params, programme.drive(i), output_rate=programme.output_rate, substeps=programme.substeps,
+                          settle_time=programme.settle_time(i, params.test.settle_time), **options)
+        x, v, force = -result["stroke"], -result["stroke_velocity"], result["damper_force"]
+        reversals = find_reversals(x, v)
+        period = result.sample_rate / programme.frequencies[i]
+        cycles = [analyse_cycle(x, v, force, k * period, (k + 1) * period, reversals, result.sample_rate,
+                                PHASE_POINTS, None, period=period) for k in range(programme.cycles)]
+        for key in PEAK_KEYS:
+            out[key][i] = np.mean([c[key] for c in cycles])
+    return out
+
+
+def compare_peaks(peaks: dict[str, np.ndarray], target: FVTarget) -> list[dict[str, Any]]:
+    """Each point of :func:`fv_peaks` against ``target``, as :func:`damperlab.fv.compare_to_target` rows
+    (without the gas row): ``point``, ``direction``, ``speed`` [m/s], ``force``, ``target_force``,
+    ``tolerance``, ``deviation`` [N], ``normalised`` [-], ``inside``."""
+    rows = []
+    for i in range(len(peaks["rebound_force"])):
+        for direction, speed in (("rebound", peaks["rebound_velocity"][i]),
+                                 ("compression", -peaks["compression_velocity"][i])):
+            force = float(peaks[f"{direction}_force"][i])
+            goal, tol = (float(a) for a in target.force_at(direction, speed))
+            deviation = force - goal
+            rows.append({"point": i, "direction": direction, "speed": float(speed), "force": force,
+                         "target_force": goal, "tolerance": tol, "deviation": deviation,
+                         "normalised": deviation / tol, "inside": bool(abs(deviation) <= tol)})
+    return rows

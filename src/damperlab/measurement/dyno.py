@@ -74,7 +74,9 @@ def read_dyno_csv(path, rate=None) -> Measurement:
                 "interpolation": f"linear onto a uniform {grid_rate:g} Hz grid",
                 "force_sign_convention": FORCE_SIGN, "stroke_reference": STROKE_REFERENCE,
                 "temperature": float(np.mean(channels["temperature"])),
-                "test_settings": parse_dyno_filename(path.stem)}
+                "test_settings": parse_dyno_filename(path.stem),
+                "channel_map": {name: column for name, (column, _) in COLUMNS.items()},
+                "file_units": {name: unit for name, (_, unit) in COLUMNS.items()}}
     measurement = Measurement(channels, grid_rate, {name: CHANNELS[name][1] for name in COLUMNS}, metadata)
     return measurement if rate is None or rate == grid_rate else measurement.resample(rate)
 

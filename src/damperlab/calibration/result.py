@@ -167,6 +167,23 @@ class CalibrationResult:
                             **{k: self.spectra[k].tolist() for k in SERIES}},
                 "files": dict(FILES)}
 
+    def to_xarray(self):
+        """Rod-acceleration signals (time) and PSDs (frequency) measured, at the start and at the
+        estimate, as an ``xarray.Dataset``; the estimate and its intervals in the attributes (JSON)."""
+        import xarray as xr
+
+        data = {f"rod_acceleration_{k}": ("time", self.signals[k], {"units": "m/s^2"}) for k in SERIES}
+        data.update({f"psd_{k}": ("frequency", self.spectra[k], {"units": "(m/s^2)^2/Hz"}) for k in SERIES})
+        attrs = {"method": self.method, "synthetic": int(self.synthetic),
+                 "values": json.dumps(self.values), "uncertainty": json.dumps(finite_json(self.uncertainty.to_dict()))}
+        return xr.Dataset(data, coords={"time": ("time", self.time, {"units": "s"}),
+                                        "frequency": ("frequency", self.frequencies, {"units": "Hz"})}, attrs=attrs)
+
+    def _repr_html_(self) -> str:
+        import html
+
+        return f"<pre>{html.escape(self.summary())}</pre>"
+
     def save(self, directory) -> dict[str, Path]:
         """Write the three files of the module notes into ``directory``; their paths by kind."""
         import xarray as xr

@@ -103,6 +103,15 @@ class FVResult:
         check_convention(dataset.attrs["convention"])
         self.dataset = dataset
 
+    def to_xarray(self):
+        """The characterisation as an ``xarray.Dataset`` (the same object as :attr:`dataset`)."""
+        return self.dataset
+
+    def _repr_html_(self) -> str:
+        from .._repr import dataset_html
+
+        return dataset_html(f"FVResult ({self.kind}, {self.convention})", self.dataset)
+
     # ------------------------------------------------------------------ access
     @property
     def convention(self) -> str:

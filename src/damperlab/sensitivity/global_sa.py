@@ -294,6 +294,15 @@ class GlobalResult:
     dataset: Any
     report: RunReport | None = None
 
+    def to_xarray(self):
+        """The study as an ``xarray.Dataset`` (the same object as :attr:`dataset`)."""
+        return self.dataset
+
+    def _repr_html_(self) -> str:
+        from .._repr import dataset_html
+
+        return dataset_html(f"GlobalResult ({self.method})", self.dataset)
+
     @property
     def method(self) -> str:
         """``"morris"`` or ``"sobol"``."""

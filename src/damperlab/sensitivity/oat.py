@@ -242,6 +242,15 @@ class OATResult:
     dataset: Any
     report: RunReport | None = None
 
+    def to_xarray(self):
+        """The study as an ``xarray.Dataset`` (the same object as :attr:`dataset`)."""
+        return self.dataset
+
+    def _repr_html_(self) -> str:
+        from .._repr import dataset_html
+
+        return dataset_html("OATResult", self.dataset, [f"ranges: {', '.join(self.ranges)}"])
+
     @property
     def psd_scale(self) -> str:
         """``"log"`` or ``"linear"``: the A of eqs. 20–21."""

@@ -242,4 +242,27 @@ def test_cli_exits_1_when_runs_failed_and_recomputes_them_on_rerun(tmp_path, cap
     err = capsys.readouterr().err
     assert "1 of 3 runs failed" in err and "failures" in err
     assert main(args) == 1
-    assert "3 runs (0 computed, 2 reused, 1 failed)" in capsys.readouterr().out
+    assert "3 runs (1 computed, 2 reused, 1 failed)" in capsys.readouterr().out  # the refused run tried again
+
+
+def test_planned_keys_equal_the_keys_of_the_validated_parameter_sets():
+    """Runs are keyed without building their sets (fast planning): the keys must not change."""
+    from damperlab.sensitivity import GlobalDesign, SobolMethod, oat_runs, plan_run, run_key
+    from damperlab.sensitivity.factors import GLOBAL_FACTORS
+
+    p = dl.default_parameters()
+    computation = {"kind": "check"}
+    runs = list(oat_runs(StudyDefinition(), p, computation)[0])
+    design = GlobalDesign(GLOBAL_FACTORS, SobolMethod(base_samples=2, seed=3))
+    nominal = dl.parameters.flatten(p)
+    for i, row in enumerate(design.sample()):
+        current = dict(nominal)
+        for factor, value in zip(design.factors, row):
+            current.update(factor.changes(current, float(value)))
+        runs.append(plan_run(p, {path: current[path] for f in design.factors for path in f.paths},
+                             f"sobol {i}", computation))
+    runs.append(plan_run(p, {K_PATH: np.float64(2.0e5), "test.seed": np.int64(3)}, "numpy", computation))
+    assert len(runs) > 40
+    for run in runs:
+        assert run.key == run_key(run.parameters, computation), run.label
+        assert run.parameter_hash == dl.parameter_hash(run.parameters)

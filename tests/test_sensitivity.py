@@ -246,7 +246,7 @@ def test_failing_runs_are_recorded_and_the_study_completes(tmp_path):
                              retry_failed=False)
         assert len(_calls(log)) == n_calls and kept.report.computed == 0  # failures kept if asked ...
         retried = run_oat_study(definition, p, ex, tmp_path / "store", response=response, progress=False)
-        assert retried.report.computed == 2  # ... retried by default (the rejected rod is never sent)
+        assert retried.report.computed == 3  # ... retried by default (the rod is refused on the worker)
     report = result.report
     assert (report.total, report.failed) == (11, 3)
     errors = {f["label"]: f["error"] for f in report.failures}

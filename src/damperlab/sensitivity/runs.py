@@ -4,16 +4,15 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import json
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from ..errors import InputError, ParameterError, SimulationError
+from ..errors import InputError, SimulationError
 from ..executor import Executor, TaskOutcome
 from ..parameters import Parameters, flatten, parameter_hash, replace
-from .store import StudyStore, run_key
+from .store import StudyStore, key_from_hash
 
 
 @dataclass(frozen=True)
@@ -59,7 +58,14 @@ def _build(base: Parameters, label: str, changes: Mapping[str, Any]) -> Paramete
 
 
 def plan_run(base: Parameters, changes: Mapping[str, Any], label: str, computation: Mapping[str, Any]) -> Run:
-    """A :class:`Run` of ``base`` with ``changes``; invalid changes give a run that fails at once.
+    """A :class:`Run` of ``base`` with ``changes``, keyed without building its parameter set.
+
+    The key hashes the flattened values of ``base`` updated by ``changes`` exactly as
+    :func:`damperlab.parameter_hash` hashes the parameter set they make, so it equals
+    :func:`~damperlab.sensitivity.run_key` of that set; planning 10,000 runs costs a few
+    seconds instead of validating 10,000 parameter sets in this process. The set is built
+    and validated where the run executes: invalid changes give a failed run
+    (``ParameterError``) recorded with the others.
 
     Parameters
     ----------
@@ -72,14 +78,30 @@ def plan_run(base: Parameters, changes: Mapping[str, Any], label: str, computati
     computation : mapping
         Description of what is computed (``response.describe()``), part of the key.
     """
-    changes = dict(changes)
-    try:
-        params = _build(base, label, changes)
-    except ParameterError as exc:
-        text = json.dumps({"base": parameter_hash(base), "changes": sorted(changes.items()),
-                           "computation": computation}, sort_keys=True, default=str)
-        return Run(hashlib.sha256(text.encode()).hexdigest()[:20], label, changes, base, f"ParameterError: {exc}")
-    return Run(run_key(params, computation), label, changes, base, parameter_hash=parameter_hash(params))
+    flat = _flat(base)
+    changes = {path: _plain(value, flat.get(path)) for path, value in changes.items()}
+    values = dict(flat)
+    values.update(changes)
+    phash = hashlib.sha256(repr(sorted(values.items())).encode()).hexdigest()[:16]  # as parameter_hash
+    return Run(key_from_hash(phash, computation), label, changes, base, parameter_hash=phash)
+
+
+_FLAT: list = [None, None]  # the last base planned and its flattened values
+
+
+def _flat(base: Parameters) -> dict[str, Any]:
+    if _FLAT[0] is not base:
+        _FLAT[:] = [base, flatten(base)]
+    return _FLAT[1]
+
+
+def _plain(value: Any, like: Any) -> Any:
+    """A change value as the parameter set stores it (NumPy scalars as Python, ints as floats)."""
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(like, float) and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    return value
 
 
 @dataclass
@@ -257,8 +279,11 @@ def evaluate_runs(runs: Sequence[Run], response, executor: Executor, store: Stud
 
 def _values(run: Run) -> dict[str, Any]:
     """Every parameter value of a run (dotted path → value), for its failure record."""
-    params = run.parameters
-    return flatten(params) if params is not None else {}
+    if run.base is None:
+        return dict(run.changes)
+    values = dict(_flat(run.base))
+    values.update(run.changes)
+    return values
 
 
 def _meta(run: Run, computation: Mapping[str, Any], elapsed: float | None = None) -> dict[str, Any]:

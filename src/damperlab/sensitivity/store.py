@@ -52,7 +52,12 @@ def run_key(parameters: Parameters, computation: Mapping[str, Any]) -> str:
     str
         20 hexadecimal characters.
     """
-    text = json.dumps({"parameters": parameter_hash(parameters), "computation": computation},
+    return key_from_hash(parameter_hash(parameters), computation)
+
+
+def key_from_hash(parameter_hash: str, computation: Mapping[str, Any]) -> str:
+    """:func:`run_key` from the :func:`damperlab.parameter_hash` of the parameter set."""
+    text = json.dumps({"parameters": parameter_hash, "computation": computation},
                       sort_keys=True, default=json_default)
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 

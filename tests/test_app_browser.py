@@ -169,8 +169,12 @@ def test_monte_carlo_runs_with_progress(page):
     assert page.locator("#mc-level rect.bar").count() == 20
     assert "Topmount stiffness" in page.inner_text("#mc-result")
     shot = os.environ.get("DAMPERLAB_SCREENSHOT")
-    path = Path(shot) if shot else None
-    page.screenshot(path=str(path) if path else None, full_page=True)
+    png = page.screenshot(full_page=True)
+    assert png.startswith(b"\x89PNG")
+    if shot:  # the README's picture, as a small palette PNG
+        from PIL import Image
+        import io
+        Image.open(io.BytesIO(png)).convert("RGB").quantize(colors=64).save(shot, optimize=True)
 
 
 def test_request_without_token_refused_by_a_token_server(tmp_path, browser):

@@ -7,14 +7,12 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from ._common import parameters_from_args
+from ._common import add_parameter_options, parameters_from_args
 
 
 def register(sub) -> None:
     parser = sub.add_parser("app", help="live what-if page in the browser: controls, PSD, F-v band, tolerances")
-    parser.add_argument("--params", metavar="FILE", help="TOML parameter file of the baseline design")
-    parser.add_argument("--set", metavar="PATH=VALUE", action="append", default=[],
-                        help="change one baseline parameter (repeatable), as for every command")
+    add_parameter_options(parser)  # the baseline design
     parser.add_argument("--port", type=int, default=8050, help="TCP port (default 8050; 0 picks a free one)")
     parser.add_argument("--host", default="127.0.0.1",
                         help="address to bind (default 127.0.0.1, this machine only; any other needs --token)")

@@ -105,4 +105,5 @@ def run(args) -> int:
     path = build_report([out], out / "report.html", title="damperlab demo: the paper's damper on the paper's test",
                         command_lines=commands)
     print(f"demo finished: outputs in {out}/, report {path}")
+    print("try the design live in the browser: damperlab app  (then open the address it prints)")
     return 0

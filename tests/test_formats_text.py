@@ -312,3 +312,11 @@ def test_fuzz_cases_give_clean_errors_or_correct_results(tmp_path, fmt):
         outcomes.setdefault(outcome, []).append((case.mutation, detail))
     bad = {k: v for k, v in outcomes.items() if k in ("wrong", "bad_message", "traceback", "hang", "crash")}
     assert not bad, bad
+
+
+def test_lvm_saved_as_txt_is_read_as_lvm(tmp_path):
+    path = write_lvm(tmp_path / "t.lvm", SIGNALS, RATE)
+    text = path.rename(tmp_path / "export.txt")
+    m = read_measurement(text, channels=MAP)
+    assert m.metadata["format"] == "lvm"
+    _check(m)

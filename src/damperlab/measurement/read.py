@@ -47,7 +47,8 @@ def read_measurement(path, *, channels=None, units=None, rate=None, format=None,
         ``uff58``, ``dyno``; default from the extension (``.csv``/``.txt``, ``.mat``,
         ``.h5``/``.hdf5``, ``.nc``, ``.tdms``, ``.rsp``/``.drv``/``.tim``/``.rpc``, ``.lvm``,
         ``.mf4``/``.mdf``, ``.uff``/``.unv``). A ``.csv`` whose header starts with
-        ``Timestamp`` is read as a dyno file.
+        ``Timestamp`` is read as a dyno file, a ``.txt``/``.csv`` starting ``LabVIEW Measurement``
+        as LVM.
     csv_delimiter, csv_decimal : str, optional
         Force the CSV delimiter (``,``, ``;``, tab) and decimal separator (``.``, ``,``)
         instead of detecting them (see :func:`damperlab.measurement.read_csv`); CSV only.
@@ -86,6 +87,8 @@ def _format_from_path(path: Path) -> str:
                          "pass format=")
     if EXTENSIONS[suffix] == "csv" and _first_line(path).startswith(TIMESTAMP + ","):
         return "dyno"
+    if EXTENSIONS[suffix] == "csv" and _first_line(path).startswith("LabVIEW Measurement"):
+        return "lvm"  # LabVIEW text saved as .txt or .csv
     return EXTENSIONS[suffix]
 
 

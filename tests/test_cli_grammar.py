@@ -98,3 +98,17 @@ def test_lazy_namespace_keeps_the_public_api():
 def test_bad_band_is_exit_2(capsys, tmp_path):
     assert main(["optimize", "--band", "500:50", "--out", str(tmp_path / "never-written")]) == 2
     assert "--band" in capsys.readouterr().err and not (tmp_path / "never-written").exists()
+
+
+def test_top_level_help_needs_no_command_module():
+    from damperlab.cli import SUMMARIES
+
+    full = subparsers()
+    parser = build_parser()
+    action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    helps = {a.dest: a.help for a in action._choices_actions}
+    assert {name: helps[name] for name in SUMMARIES if name in full} == {n: s for n, s in SUMMARIES.items() if n in full}
+    code = ("import sys; from damperlab.cli import main; main(['--help'])")
+    r = subprocess.run([sys.executable, "-c", code + "; print('numpy' in sys.modules)"], capture_output=True,
+                       text=True, timeout=60)
+    assert "simulate" in r.stdout and r.stdout.splitlines()[-1] == "False", r.stdout + r.stderr

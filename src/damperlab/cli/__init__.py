@@ -21,13 +21,34 @@ OUTPUT_KIND = {"simulate": "folder", "calibrate": "folder", "fv": "folder", "opt
 EXTRAS = {"matplotlib": "plot", "SALib": "sensitivity", "dask": "dask", "distributed": "dask", "nptdms": "formats"}
 
 
-def build_parser() -> argparse.ArgumentParser:
+# one-line help of each command for 'damperlab --help' without importing every command module
+# (a test checks they match the commands' own)
+SUMMARIES = {
+    "params": "show or export the parameter set (TOML, units and sources as comments)",
+    "simulate": "simulate one test of the damper on the tester",
+    "synthesize": "write a synthetic (virtual-rig) measurement at chosen true parameter values",
+    "calibrate": "calibrate the model to a measured (or synthetic) rod-acceleration spectrum",
+    "sensitivity": "vibration contributors: the paper's one-at-a-time study, Morris or Sobol",
+    "fv": "force-velocity curve, work diagrams and gas force (model or dyno file); fit to a target F-v",
+    "optimize": "minimise rod-acceleration band rms subject to an F-v tolerance band",
+    "report": "one self-contained HTML report of output folders",
+    "demo": "run the main job on the embedded defaults into demo-output/",
+    "app": "live what-if page in the browser: controls, PSD, F-v band, tolerances",
+}
+
+
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The parser; with ``only``, just that command is fully registered (the others by name
+    and help only), so parsing one command imports one command module."""
     parser = argparse.ArgumentParser(prog="damperlab", description="damperlab: model-based design of twin-tube "
                                      "hydraulic dampers on a servo-hydraulic tester (exit codes: 0 ok, 2 bad input, 1 failure)")
     parser.add_argument("--version", action="store_true", help="print the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
-        importlib.import_module(f"{__name__}.{name.replace('-', '_')}").register(sub)
+        if only is None or name == only or name not in SUMMARIES:
+            importlib.import_module(f"{__name__}.{name.replace('-', '_')}").register(sub)
+        else:
+            sub.add_parser(name, help=SUMMARIES[name])
     return parser
 
 
@@ -39,7 +60,8 @@ def main(argv: list[str] | None = None) -> int:
         from .._files import package_version
         print(package_version())
         return 0
-    parser = build_parser()
+    chosen = next((a for a in argv if not a.startswith("-")), "")
+    parser = build_parser(only=chosen if chosen in COMMANDS else "")
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse exits 2 on bad usage, 0 on --help

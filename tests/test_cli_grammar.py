@@ -112,3 +112,20 @@ def test_top_level_help_needs_no_command_module():
     r = subprocess.run([sys.executable, "-c", code + "; print('numpy' in sys.modules)"], capture_output=True,
                        text=True, timeout=60)
     assert "simulate" in r.stdout and r.stdout.splitlines()[-1] == "False", r.stdout + r.stderr
+
+
+def test_one_progress_convention_in_the_api():
+    import damperlab as dl
+    from damperlab.executor import make_executor
+
+    params = dl.replace(dl.default_parameters(), {"test.duration": 0.5})
+    seen = []
+    dl.simulate(params, progress=lambda done, total: seen.append((done, total)))
+    assert seen[0] == (0.0, seen[-1][1]) and seen[-1][0] == seen[-1][1]  # starts at 0 after compiling
+    dl.simulate(params, progress=False)
+    with pytest.raises(InputError, match="progress"):
+        dl.simulate(params, progress="yes")
+    runs = []
+    with make_executor("serial") as executor:
+        executor.map(abs, [-1, -2, -3], progress=lambda done, total: runs.append((done, total)))
+    assert runs == [(1.0, 3.0), (2.0, 3.0), (3.0, 3.0)]

@@ -44,3 +44,30 @@ def progress_callback(progress, description: str, unit: str = "") -> tuple[Progr
         bar.n = done
         bar.refresh()
     return update, bar.close
+
+
+def calibration_progress(progress) -> tuple[Callable | None, Callable[[], None]]:
+    """``(callback or None, close)`` for :func:`damperlab.calibrate`'s ``progress``: True gives a
+    bar of model runs per method with the best cost so far; a callable is used as it is."""
+    if progress is None or progress is False:
+        return None, lambda: None
+    if callable(progress):
+        return progress, lambda: None
+    if progress is not True:
+        from .errors import InputError
+
+        raise InputError(f"progress={progress!r}: expected True, False or a callable "
+                         "progress(method, evaluations, best_cost)")
+    from tqdm import tqdm
+
+    bar = tqdm(desc="calibrate", unit="run", file=sys.stderr, leave=False)
+    current: list[str] = []
+
+    def update(method: str, evaluations: int, best_cost: float) -> None:
+        if current != [method]:  # each method of a comparison counts its own model runs
+            current[:] = [method]
+            bar.reset()
+            bar.set_description(f"calibrate ({method})", refresh=False)
+        bar.set_postfix_str(f"best cost {best_cost:.4g}", refresh=False)
+        bar.update(evaluations - bar.n)
+    return update, bar.close

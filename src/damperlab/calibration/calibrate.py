@@ -8,6 +8,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from .._progress import calibration_progress
 from ..errors import InputError, SimulationError
 from ..measurement import Measurement, read_measurement
 from ..parameters import Parameters
@@ -87,8 +88,9 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
         the noise level of the lack-of-fit test and of the bootstrap intervals.
     bootstrap_draws : int
         Noise records of the bootstrap (each one Welch PSD, no model run).
-    progress : callable, optional
-        ``progress(method, evaluations, best_cost)`` after each model run or batch.
+    progress : bool or callable, optional
+        True: a bar on stderr; a callable: ``progress(method, evaluations, best_cost)`` after
+        each model run or batch (see :mod:`damperlab._progress`).
 
     Returns
     -------
@@ -129,6 +131,7 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
                                  noise_floor=noise_floor)
     start_values = problem.start_values(start)
     starts = start_points(problem, start_values, multistart, seed)
+    progress, close_progress = calibration_progress(progress)
     options = dict(max_iterations=max_iterations, xtol=xtol, ftol=ftol, gtol=gtol, fd_step=fd_step,
                    progress=progress)
     with ModelPool(problem, workers) as pool:
@@ -139,6 +142,7 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
         if jacobian is None:
             jacobian = Evaluator(problem, pool, fd_step=fd_step).jacobian(best.u)
         outcomes = pool.map([problem.updates(starts[0]), problem.updates(best.u)], full=True)
+    close_progress()
     for label, (output, error) in zip(("start", "estimate"), outcomes):
         if output is None:
             raise SimulationError(f"model run at the {label} failed: {error}")

@@ -237,3 +237,24 @@ def test_quick_fv_programme_matches_the_full_ladder():
         quick, full = fv_from_model(p, "quick"), fv_from_model(p, "default")
         for key in ("rebound_force", "compression_force", "rebound_velocity", "compression_velocity"):
             np.testing.assert_allclose(quick[key], full[key], rtol=0.01, err_msg=key)
+
+
+def test_damperlab_app_command_prints_its_address_and_serves(tmp_path):
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-m", "damperlab", "app", "--port", "0", "--workdir", str(tmp_path),
+                             "--set", f"{STIFFNESS}=2e5"], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        line = ""
+        deadline = time.time() + 120
+        while "open http://" not in line and time.time() < deadline and proc.poll() is None:
+            line = proc.stdout.readline()
+        assert "open http://127.0.0.1:" in line, line
+        url = line.split("open ", 1)[1].split()[0]
+        info = json.loads(urllib.request.urlopen(url + "api/info", timeout=30).read())
+        stiffness = next(c for c in info["controls"] if c["path"] == STIFFNESS)
+        assert stiffness["value"] == 2e5 and stiffness["paper"] == 1.9e5  # --set moves the baseline, not the paper
+    finally:
+        proc.terminate()
+        proc.wait(30)

@@ -174,6 +174,8 @@ def _guarded(handler):
             return reply({"error": str(exc), "kind": "input"}, 400)
         except SimulationError as exc:
             return reply({"error": f"simulation failed: {exc}", "kind": "simulation"}, 422)
+        except Exception as exc:  # a bug: said in the page (which keeps its last good view), not a bare 500
+            return reply({"error": f"internal error: {type(exc).__name__}: {exc}", "kind": "internal"}, 500)
     return endpoint
 
 

@@ -108,3 +108,41 @@ def test_result_types_give_xarray_and_short_html(runs):
     notes = design.notes()
     assert any("from its lower bound" in n for n in notes) and any("84 % of the margin unused" in n for n in notes)
     assert "negative = less vibration" in design._repr_html_()
+
+
+def test_fv_overlay_in_one_convention(runs):
+    from damperlab.fv import fv_from_model
+    from damperlab.plotting.fv import fv_curve, work_diagram
+
+    fv = fv_from_model(runs[0].parameters, "quick")
+    flipped = fv.with_convention("compression-positive")
+    fig = Figure()
+    loops, peaks = fig.subplots(1, 2)
+    assert fv_curve({"model": fv, "flipped": flipped}, ax=(loops, peaks)) is fig
+    drawn = {line.get_label(): line.get_ydata() for line in peaks.lines}
+    np.testing.assert_allclose(drawn["flipped rebound"], drawn["model rebound"])  # drawn in the first one's convention
+    assert np.all(drawn["model rebound"] > 0) and np.all(drawn["model compression"] < 0)
+    assert len(work_diagram([fv, fv], labels=["a", "b"]).axes[0].get_legend().texts) == 2
+
+
+def test_sensitivity_figures_draw_into_the_callers_axes(tmp_path):
+    import dataclasses
+
+    from damperlab.executor import make_executor
+    from damperlab.plotting.sensitivity import contributor_map, pareto_chart, tornado
+    from damperlab.sensitivity import StudyDefinition, run_oat_study
+
+    definition = StudyDefinition()
+    keep = [f for f in definition.factors if f.name in ("topmount_stiffness", "piston_compression_valve")]
+    definition = dataclasses.replace(definition, factors=tuple(keep)).with_ranges(["low"])
+    params = dl.replace(dl.default_parameters(), {"test.duration": 1.0})
+    with make_executor("serial") as executor:
+        oat = run_oat_study(definition, params, executor, tmp_path / "runs", progress=False)
+    fig = Figure()
+    axes = fig.subplots(1, 4)
+    assert pareto_chart(oat, "low", bands=oat.bands[:2], ax=axes[:2]) is fig
+    assert contributor_map(oat, "low", ax=axes[2]) is fig and tornado(oat, "low", bands=oat.bands[:1], ax=axes[3:]) is fig
+    assert all(ax.has_data() for ax in axes)
+    with pytest.raises(InputError, match="2 axes needed"):
+        pareto_chart(oat, "low", bands=oat.bands[:2], ax=axes[:1])
+    assert oat.to_xarray() is oat.dataset and "OATResult" in oat._repr_html_()

@@ -13,7 +13,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ._figure import new_figure, save_figure
+from ._figure import figure_axes, new_figure, runs, save_figure, write
 
 
 REBOUND_COLOUR = "#c0392b"
@@ -58,15 +58,34 @@ def _target_band(ax, target, convention: str) -> None:
         ax.plot(v[order], f[order], ls="--", color=colour, lw=1)
 
 
-def fv_curve(result, target=None):
+def _axes_pair(ax, width: float, height: float, **options):
+    if ax is not None:
+        first, second = ax
+        return first.figure, (first, second)
+    fig = new_figure(width, height)
+    return fig, tuple(fig.subplots(1, 2, **options))
+
+
+def _fv_name(result) -> str:
+    return result.kind if not result.dataset.attrs.get("parameter_set") else str(result.dataset.attrs["parameter_set"])
+
+
+def fv_curve(results, target=None, *, labels=None, ax=None, path=None):
     """F–v diagram: averaged loops of every point with the peak points, and the peak curve.
 
     Parameters
     ----------
-    result : FVResult
-        The characterisation.
+    results : FVResult, sequence or mapping label → FVResult
+        One characterisation, or several to overlay (one colour each; drawn in the first
+        one's sign convention).
     target : FVTarget, optional
         Drawn as a tolerance band on the peak curve.
+    labels : sequence of str, optional
+        Legend labels of several results.
+    ax : pair of matplotlib Axes, optional
+        (loops, peak curve) axes to draw into.
+    path : str or Path, optional
+        Also write the figure to this file.
 
     Returns
     -------
@@ -74,8 +93,11 @@ def fv_curve(result, target=None):
         Left: force vs velocity loops (thin: every cycle, thick: averaged) with the peak
         rebound and compression points; right: peak force vs peak velocity of each direction.
     """
-    fig = new_figure(11, 4.6)
-    ax_loop, ax_peak = fig.subplots(1, 2)
+    pairs = runs(results, labels, _fv_name)
+    if len(pairs) > 1:
+        return write(_fv_overlay(pairs, target, ax), path)
+    result = pairs[0][1]
+    fig, (ax_loop, ax_peak) = _axes_pair(ax, 11, 4.6)
     vlabel, flabel, _ = _labels(result.convention)
     colours = _colours(result.n_points)
     used = result["cycle_used"] > 0
@@ -108,19 +130,68 @@ def fv_curve(result, target=None):
     ax_loop.legend(fontsize="small", title="peak velocity")
     ax_peak.legend(fontsize="small")
     fig.suptitle(f"F-v characteristic ({_title(result)}); sign convention {result.convention}")
+    return write(fig, path)
+
+
+def _fv_overlay(pairs, target, ax):
+    convention = pairs[0][1].convention
+    fig, (ax_loop, ax_peak) = _axes_pair(ax, 11, 4.6)
+    vlabel, flabel, _ = _labels(convention)
+    for k, (label, result) in enumerate(pairs):
+        result = result.with_convention(convention)
+        colour = f"C{k}"
+        for i in range(result.n_points):
+            ax_loop.plot(result["loop_velocity"][i], result["loop_force"][i], color=colour, lw=1.0,
+                         label=label if i == 0 else None)
+        for direction, marker in (("rebound", "o"), ("compression", "s")):
+            v, f = result[f"{direction}_velocity"], result[f"{direction}_force"]
+            order = np.argsort(np.abs(v))
+            ax_peak.plot(v[order], f[order], marker + "-", color=colour, lw=1, label=f"{label} {direction}")
+    if target is not None:
+        _target_band(ax_peak, target, convention)
+    for a in (ax_loop, ax_peak):
+        a.axhline(0.0, color="black", lw=0.6)
+        a.axvline(0.0, color="black", lw=0.6)
+        a.set_xlabel(vlabel)
+        a.set_ylabel(flabel)
+        a.grid(alpha=0.3)
+        a.legend(fontsize="small")
+    ax_loop.set_title("averaged force-velocity loops")
+    ax_peak.set_title("peak force vs peak velocity")
+    fig.suptitle(f"F-v characteristics compared; sign convention {convention}")
     return fig
 
 
-def work_diagram(result):
+def work_diagram(results, *, labels=None, ax=None, path=None):
     """Force–displacement work diagrams of every point, energy per cycle in the legend.
+
+    ``results`` is one FVResult or several (sequence or mapping label → result; averaged
+    loops only, one colour per result); ``ax`` draws into the caller's axes, ``path`` also
+    writes a file.
 
     Returns
     -------
     matplotlib.figure.Figure
         Averaged loop of each point (thin: every cycle) about the mean stroke.
     """
-    fig = new_figure(7, 5)
-    ax = fig.subplots()
+    pairs = runs(results, labels, _fv_name)
+    fig, ax = figure_axes(ax, 7, 5)
+    if len(pairs) > 1:
+        convention = pairs[0][1].convention
+        _, flabel, xlabel = _labels(convention)
+        for k, (label, result) in enumerate(pairs):
+            result = result.with_convention(convention)
+            for i in range(result.n_points):
+                ax.plot(1e3 * result["loop_displacement"][i], result["loop_force"][i], color=f"C{k}", lw=1.0,
+                        label=f"{label}: {np.sum(result['energy']):.4g} J over all points" if i == 0 else None)
+        ax.axhline(0.0, color="black", lw=0.6)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(flabel)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize="small")
+        ax.set_title(f"Work diagrams compared, {convention}")
+        return write(fig, path)
+    result = pairs[0][1]
     _, flabel, xlabel = _labels(result.convention)
     used = result["cycle_used"] > 0
     for i, colour in enumerate(_colours(result.n_points)):
@@ -135,10 +206,10 @@ def work_diagram(result):
     ax.grid(alpha=0.3)
     ax.legend(fontsize="small", title="peak velocity, energy dissipated")
     ax.set_title(f"Work diagrams ({_title(result)}), {result.convention}")
-    return fig
+    return write(fig, path)
 
 
-def fit_figure(fit):
+def fit_figure(fit, *, ax=None, path=None):
     """Fitted vs target peak F–v with the tolerance band, and each point's deviation / tolerance.
 
     Parameters
@@ -150,8 +221,7 @@ def fit_figure(fit):
     -------
     matplotlib.figure.Figure
     """
-    fig = new_figure(11, 4.6)
-    ax, ax_dev = fig.subplots(1, 2, width_ratios=(3, 2))
+    fig, (ax, ax_dev) = _axes_pair(ax, 11, 4.6, width_ratios=(3, 2))
     vlabel, flabel, _ = _labels(fit.convention)
     _target_band(ax, fit.target, fit.convention)
     for fv, style, name in ((fit.initial_fv, "x", "initial"), (fit.fitted_fv, "o", "fitted")):
@@ -187,7 +257,7 @@ def fit_figure(fit):
     state = "converged" if fit.success else "not converged"
     fig.suptitle(f"F-v fit to {fit.target.name} ({state}, {fit.evaluations} F-v evaluations); "
                  f"sign convention {fit.convention}")
-    return fig
+    return write(fig, path)
 
 
 def fv_figures(result, out_dir: str | Path, *, target=None, fit=None, formats: Sequence[str] = ("png",),

@@ -16,7 +16,7 @@ import numpy as np
 
 from .._files import safe_name
 from ..errors import InputError
-from ._figure import new_figure, save_figure
+from ._figure import new_figure, save_figure, write
 
 RAISES = "#c0392b"   # red: increasing the factor raises the vibration
 LOWERS = "#2471a3"   # blue: increasing the factor lowers it
@@ -37,12 +37,23 @@ def _label(row: dict) -> str:
     return row["label"] + ("" if np.isfinite(row["weight"]) else " (failed)")
 
 
+def _panels(ax, n: int, rows: int, cols: int, width: float, height: float, **options):
+    """``(figure, axes)``: the caller's axes (at least ``n`` of them) or a new grid of rows × cols."""
+    if ax is not None:
+        axes = np.atleast_1d(np.asarray(ax, dtype=object)).ravel()
+        if len(axes) < n:
+            raise InputError(f"ax: {n} axes needed (one per panel), {len(axes)} given")
+        return axes[0].figure, axes
+    fig = new_figure(width, height)
+    return fig, np.atleast_1d(fig.subplots(rows, cols, squeeze=False, **options)).ravel()
+
+
 def _check_range(result, range_name: str) -> None:
     if range_name not in result.ranges:
         raise InputError(f"no range {range_name!r} in the study; available: {', '.join(result.ranges)}")
 
 
-def pareto_chart(result, range_name: str, bands: Sequence[str] | None = None):
+def pareto_chart(result, range_name: str, bands: Sequence[str] | None = None, *, ax=None, path=None):
     """Signed Pareto chart of the contributors in each band (paper Figs. 5–6).
 
     Parameters
@@ -62,8 +73,7 @@ def pareto_chart(result, range_name: str, bands: Sequence[str] | None = None):
     _check_range(result, range_name)
     bands = list(bands or result.bands)
     rows, cols = _grid(len(bands))
-    fig = new_figure(4.2 * cols, 0.35 * len(result.dataset["factor"]) * rows + 1.6 * rows)
-    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    fig, axes = _panels(ax, len(bands), rows, cols, 4.2 * cols, 0.35 * len(result.dataset["factor"]) * rows + 1.6 * rows)
     for ax, band in zip(axes, bands):
         ranking = result.ranking(range_name, band)[::-1]  # largest at the top
         values = [100.0 * r["weight"] for r in ranking]
@@ -77,10 +87,10 @@ def pareto_chart(result, range_name: str, bands: Sequence[str] | None = None):
     for ax in axes[len(bands):]:
         ax.set_visible(False)
     fig.suptitle(f"Vibration contributors, {_range_title(result.dataset, range_name)}, w on the {result.psd_label}")
-    return fig
+    return write(fig, path)
 
 
-def contributor_map(result, range_name: str):
+def contributor_map(result, range_name: str, *, ax=None, path=None):
     """Influence w of every factor in every frequency bin (diverging colour, −100…100 %).
 
     Parameters
@@ -99,8 +109,11 @@ def contributor_map(result, range_name: str):
     ds = ds.sel(factor=ds["in_range"].values)
     f = ds["frequency"].values
     edges = np.concatenate([[f[0] - (f[1] - f[0]) / 2], (f[:-1] + f[1:]) / 2, [f[-1] + (f[-1] - f[-2]) / 2]])
-    fig = new_figure(10.0, 1.2 + 0.4 * ds.sizes["factor"])
-    ax = fig.subplots()
+    if ax is None:
+        fig = new_figure(10.0, 1.2 + 0.4 * ds.sizes["factor"])
+        ax = fig.subplots()
+    else:
+        fig = ax.figure
     mesh = ax.pcolormesh(edges, np.arange(ds.sizes["factor"] + 1), 100.0 * ds["weight"].values,
                          cmap="RdBu_r", vmin=-100, vmax=100)
     failed = np.all(np.isnan(ds["weight"].values), axis=1)
@@ -112,10 +125,10 @@ def contributor_map(result, range_name: str):
     fig.colorbar(mesh, ax=ax, label="w [%]")
     ax.set_title(f"Contributors per frequency bin, {_range_title(result.dataset, range_name)}, "
                  f"w on the {result.psd_label}")
-    return fig
+    return write(fig, path)
 
 
-def psd_overlays(result, range_name: str, top: int = 3, band: str | None = None):
+def psd_overlays(result, range_name: str, top: int = 3, band: str | None = None, *, ax=None, path=None):
     """PSD at the minimum, nominal and maximum value of the top contributors.
 
     Parameters
@@ -142,8 +155,7 @@ def psd_overlays(result, range_name: str, top: int = 3, band: str | None = None)
         raise InputError(f"range {range_name!r}: no factor with results to show")
     lo, hi = float(ds["range_min"].sel(range=range_name)), float(ds["range_max"].sel(range=range_name))
     unit = ds.attrs["unit"]
-    fig = new_figure(4.5 * len(chosen), 3.8)
-    axes = np.atleast_1d(fig.subplots(1, len(chosen), squeeze=False)).ravel()
+    fig, axes = _panels(ax, len(chosen), 1, len(chosen), 4.5 * len(chosen), 3.8)
     f = ds["frequency"].values
     for ax, row in zip(axes, chosen):
         psd = ds["psd"].sel(factor=row["factor"])
@@ -157,10 +169,10 @@ def psd_overlays(result, range_name: str, top: int = 3, band: str | None = None)
         ax.legend(fontsize="small")
     fig.suptitle(f"PSD of {ds.attrs['signal']}, top contributors, {_range_title(ds, range_name)}, "
                  f"ranked on the {result.psd_label}")
-    return fig
+    return write(fig, path)
 
 
-def tornado(result, range_name: str, bands: Sequence[str] | None = None):
+def tornado(result, range_name: str, bands: Sequence[str] | None = None, *, ax=None, path=None):
     """Tornado of band rms: change from nominal at each factor's minimum and maximum.
 
     Parameters
@@ -182,8 +194,7 @@ def tornado(result, range_name: str, bands: Sequence[str] | None = None):
     unit = ds.attrs["unit"]
     bands = list(bands or result.bands)
     rows, cols = _grid(len(bands))
-    fig = new_figure(4.2 * cols, 0.35 * len(ds["factor"]) * rows + 1.6 * rows)
-    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    fig, axes = _panels(ax, len(bands), rows, cols, 4.2 * cols, 0.35 * len(ds["factor"]) * rows + 1.6 * rows)
     for ax, band in zip(axes, bands):
         ranking = result.ranking(range_name, band)
         ranking.sort(key=lambda r: np.nan_to_num(abs(r["rms_max"] - r["rms_min"]), nan=-1.0))
@@ -199,10 +210,10 @@ def tornado(result, range_name: str, bands: Sequence[str] | None = None):
     for ax in axes[len(bands):]:
         ax.set_visible(False)
     fig.suptitle(f"Band rms of {ds.attrs['signal']}, {_range_title(ds, range_name)} (linear PSD integrated)")
-    return fig
+    return write(fig, path)
 
 
-def global_indices(result):
+def global_indices(result, *, ax=None, path=None):
     """Bar charts of Morris μ* (with σ) or Sobol S1/ST (with confidence intervals) per band.
 
     Parameters
@@ -218,8 +229,7 @@ def global_indices(result):
     bands = [str(b) for b in ds["band"].values]
     rows, cols = _grid(len(bands))
     n = ds.sizes["factor"]
-    fig = new_figure(3.0 * cols + 2.5, (0.4 * n + 1.6) * rows)
-    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False, sharey=True)).ravel()
+    fig, axes = _panels(ax, len(bands), rows, cols, 3.0 * cols + 2.5, (0.4 * n + 1.6) * rows, sharey=True)
     y = np.arange(n)
     labels = [str(v) for v in ds["factor_label"].values]
     for ax, band in zip(axes, bands):
@@ -243,7 +253,7 @@ def global_indices(result):
             else "Sobol indices")
     fig.suptitle(f"{name} of band rms {ds.attrs['signal']} ({int(ds.attrs['n_runs'])} runs, "
                  f"{int(ds.attrs['n_failed'])} failed)")
-    return fig
+    return write(fig, path)
 
 
 def oat_figures(result, out_dir: str | Path, formats: Sequence[str] = ("png", "svg"), top: int = 3) -> list[Path]:

@@ -31,13 +31,16 @@ duration = { value = 2000, unit = "ms" }
 seed = 3
 """
 SAMPLES = (BASE, PARTIAL)
-KINDS = ("flip", "truncate", "insert", "swap", "huge", "unicode", "lines")
+KINDS = ("flip", "truncate", "insert", "swap", "huge", "unicode", "lines", "unit")
 # values of other types, wrong units, hostile strings and numbers put in place of a value
 REPLACEMENTS = (b'"text"', b"true", b"[1, 2]", b"{}", b'{ value = 1, unit = "bar" }', b"1979-05-27", b"9" * 400,
                 b"1e308", b"-0.0", b"nan", b"-inf", '"é\\n"'.encode(), b"[[1]]", b"{ value = {} }", b"{ kind = {} }",
                 b"0", b"-1", b"1e-320", b'"8 bar"', b'{ value = 5, unit = "kg" }', b'{ value = 5, source = "a\\nb" }',
                 b"[]", b'{ value = 5, unit = "degC" }', b"0x7fffffffffffffff", b'"\\u0000"', b"[0.0, 1e400]",
-                b'"' + "漢字\u2028".encode() + b'"', b"{ value = 1, unit = [] }")
+                b'"' + "漢字\u2028".encode() + b'"', b"{ value = 1, unit = [] }",
+                b'{ value = { x = { value = 1, unit = "m" } } }', b'{ value = [], unit = "bar" }', b'{ unit = "bar" }',
+                b'{ value = 1, unit = "bar", extra = 1 }', b'{ value = [1, "a"], unit = "l/min" }')
+UNITS = (b"bar", b"kg", b"mm", b"degC", b"", b"l/min", b"%", b"rad/s", b"N/mm", b"ms", b"Pa", b"m", "°F".encode())
 HUGE = (b"1e300", b"-1e300", b"1e-300", b"9" * 30, b"1" + b"0" * 400, b"4e-324")
 NUMBER = re.compile(rb"(?<![\w.])-?\d+(\.\d+)?([eE][-+]?\d+)?")
 
@@ -64,6 +67,13 @@ def mutate(choose, data: bytes | None = None) -> tuple[str, bytes]:
         key, _, value = lines[k].partition(b" = ")
         if how == "swap":
             lines[k] = key + b" = " + choose.pick(REPLACEMENTS)
+        elif how == "unit":  # the value, kept, with a unit that may or may not fit the field
+            unit = b'unit = "' + choose.pick(UNITS) + b'"'
+            value = value.split(b"#")[0].strip() if not value.lstrip().startswith(b"{") else value.strip()
+            if value.startswith(b"{"):  # already { value = ..., source = ... }
+                lines[k] = key + b" = { " + unit + b", " + value[1:].lstrip()
+            else:
+                lines[k] = key + b" = { value = " + value + b", " + unit + b" }"
         elif how == "huge":
             lines[k] = key + b" = " + NUMBER.sub(choose.pick(HUGE), value, count=1)
         else:  # delete or duplicate a line

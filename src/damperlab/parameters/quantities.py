@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import numbers
 from typing import Any
 
 from ..errors import ParameterError
@@ -70,7 +71,7 @@ def accepted_units(si_unit: str) -> dict[str, tuple[float, float]]:
 
 def as_float(value: Any, where: str, si_unit: str) -> float:
     """A finite-or-not float of a TOML/Python number; bools, strings, tables and overflowing ints refused."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):  # NumPy scalars are Real too
         raise ParameterError(f"{where}: expected a number [{si_unit}], got {value!r:.80}")
     try:
         return float(value)

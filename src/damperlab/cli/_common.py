@@ -127,17 +127,19 @@ def progress_bar(description: str, unit: str = "s"):
 def add_measurement_options(parser: argparse.ArgumentParser, *, drive: bool = False) -> None:
     """``--channel CANONICAL=COLUMN[:UNIT]`` (repeatable), ``--csv-delimiter``, ``--csv-decimal``
     and, with ``drive``, ``--drive-channel``: how a measurement file is read."""
-    group = parser.add_argument_group("reading measurement files")
-    group.add_argument("--channel", metavar="CANONICAL=COLUMN[:UNIT]", action="append", default=[],
+    group = parser.add_argument_group("reading measurement files")  # no "(default: ...)" added to these helps
+    group.add_argument("--channel", metavar="CANONICAL=COLUMN[:UNIT]", action="append", default=argparse.SUPPRESS,
                        help="map a column of the file to a channel, with its unit if the file has none, e.g. "
                             "--channel rod_acceleration='acceleration:g' (repeatable; then only mapped channels "
                             "are read; canonical: command_displacement, tube_displacement, rod_acceleration, "
                             "load_cell_force, damper_force, stroke, temperature)")
-    group.add_argument("--csv-delimiter", choices=("comma", "semicolon", "tab"),
+    group.add_argument("--csv-delimiter", choices=("comma", "semicolon", "tab"), default=argparse.SUPPRESS,
                        help="CSV column delimiter (default: detected)")
-    group.add_argument("--csv-decimal", choices=("point", "comma"), help="CSV decimal separator (default: detected)")
+    group.add_argument("--csv-decimal", choices=("point", "comma"), default=argparse.SUPPRESS,
+                       help="CSV decimal separator (default: detected)")
     if drive:
         group.add_argument("--drive-channel", choices=("command_displacement", "tube_displacement"),
+                           default=argparse.SUPPRESS,
                            help="channel replayed as the displacement command (default: command_displacement, "
                                 "else tube_displacement with a warning)")
 
@@ -147,9 +149,9 @@ def read_measurement_from_args(args: argparse.Namespace, path):
     from ..measurement import read_measurement
     from ..measurement.mapping import describe, parse_channel_specs
 
-    channels, units = parse_channel_specs(args.channel)
-    delimiter = {"comma": ",", "semicolon": ";", "tab": "\t"}.get(args.csv_delimiter)
-    decimal = {"point": ".", "comma": ","}.get(args.csv_decimal)
+    channels, units = parse_channel_specs(getattr(args, "channel", []))
+    delimiter = {"comma": ",", "semicolon": ";", "tab": "\t"}.get(getattr(args, "csv_delimiter", None))
+    decimal = {"point": ".", "comma": ","}.get(getattr(args, "csv_decimal", None))
     measurement = read_measurement(path, channels=channels, units=units, csv_delimiter=delimiter,
                                    csv_decimal=decimal)
     print(describe(measurement))

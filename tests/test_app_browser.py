@@ -168,6 +168,7 @@ def test_monte_carlo_runs_with_progress(page):
     assert "parts inside the F–v band" in page.inner_text("#mc-shares")
     assert page.locator("#mc-level rect.bar").count() == 20
     assert "Topmount stiffness" in page.inner_text("#mc-result")
+    assert page.locator("#mc-bands tbody tr").count() == 7 and page.locator("#mc-points tbody tr").count() == 10
     shot = os.environ.get("DAMPERLAB_SCREENSHOT")
     png = page.screenshot(full_page=True)
     assert png.startswith(b"\x89PNG")

@@ -213,7 +213,7 @@
       });
       tr.querySelector("input.number").addEventListener("change", (e) => {
         const text = e.target.value.trim(), num = Number(text);
-        app.values[c.path] = (text === "" || !isFinite(num)) ? text : num * c.display_factor;
+        app.values[c.path] = (text === "" || !isFinite(num)) ? text : Number((num * c.display_factor).toPrecision(12));
         app.lastEdited = c.path;
         requestView();
       });
@@ -287,6 +287,26 @@
       d.factors.map((f) => `<tr><td>${label(f.path)}</td><td class="num">${fmt(100 * f.share, 3)} %</td></tr>`).join("") +
       `</tbody></table>`;
   }
+  function quantiles(values) {
+    const v = values.filter((x) => x !== null && isFinite(x)).sort((a, b) => a - b);
+    const q = (p) => v.length ? v[Math.min(v.length - 1, Math.max(0, Math.round(p * (v.length - 1))))] : null;
+    return [q(0.05), q(0.5), q(0.95)];
+  }
+  function spreadTables(r) {
+    const bands = r.bands.map((b, j) => {
+      const [lo, mid, hi] = quantiles(r.levels_dB.map((row) => row[j]));
+      return `<tr><td>${b}</td><td class="num">${fmt(lo, 3)}</td><td class="num">${fmt(mid, 3)}</td><td class="num">${fmt(hi, 3)}</td></tr>`;
+    }).join("");
+    const points = r.fv_points.map((p, j) => {
+      const col = r.margins.map((row) => row[j]), [lo, mid, hi] = quantiles(col);
+      const inside = col.filter((m) => m !== null && m >= 0).length / Math.max(1, col.filter((m) => m !== null).length);
+      return `<tr><td>${p.direction} ${fmt(p.speed, 2)} m/s</td><td class="num">${fmt(lo, 3)}</td><td class="num">${fmt(mid, 3)}</td>` +
+             `<td class="num">${fmt(hi, 3)}</td><td class="num">${fmt(100 * inside, 3)} %</td></tr>`;
+    }).join("");
+    return `<div><table id="mc-bands"><thead><tr><th>band level [dB re baseline]</th><th>5 %</th><th>median</th><th>95 %</th></tr></thead>` +
+      `<tbody>${bands}</tbody></table></div><div><table id="mc-points"><thead><tr><th>F–v margin [-]</th><th>5 %</th><th>median</th>` +
+      `<th>95 %</th><th>inside</th></tr></thead><tbody>${points}</tbody></table></div>`;
+  }
   function drawMc(r) {
     const band = r.bands[r.band], crit = r.fv_points[r.critical_point];
     $("#mc-result").innerHTML =
@@ -298,7 +318,8 @@
       `${fmt(r.wall_time_s, 3)} s, test window ${r.duration_s === null ? "full" : r.duration_s + " s"}).</p>` +
       (r.errors.length ? `<p class="muted">failures: ${r.errors.join("; ")}</p>` : "") + `</div>` +
       `<div>${driversTable(r.drivers.level_dB, `Drivers of the ${band} level`)}` +
-      `${driversTable(r.drivers.fv_deviation, `Drivers of the F–v deviation (${crit.direction} at ${fmt(crit.speed, 2)} m/s)`)}</div>`;
+      `${driversTable(r.drivers.fv_deviation, `Drivers of the F–v deviation (${crit.direction} at ${fmt(crit.speed, 2)} m/s)`)}</div>` +
+      spreadTables(r);
     histogram($("#mc-level"), r.levels_dB.map((row) => row[r.band]), `level ${band} [dB re baseline]`, r.vibration_target_dB);
     histogram($("#mc-margin"), r.worst_margin, "worst F–v margin [-] (inside the band ≥ 0)", 0);
   }

@@ -154,6 +154,13 @@ def test_values_outside_the_range_are_refused_naming_field_value_and_range(path)
         assert path in msg and repr(bad) in msg and f"{low:g} to {high:g}" in msg and why in msg
 
 
+@pytest.mark.parametrize("path", [p for p, v in dl.flatten(P).items() if isinstance(v, bool)])
+def test_switches_must_be_true_or_false(path):
+    for bad in ("false", 0, 1.0, None):
+        with pytest.raises(dl.ParameterError, match=f"{path.rsplit('.', 1)[1]}: expected true or false"):
+            dl.replace(P, {path: bad})
+
+
 @pytest.mark.parametrize("text,needle", [
     ("[damper.geometry]\ntube_mass = 1e18\n", "tube_mass = 1e+18 [kg] is outside the plausible range 0.01 to 1000"),
     ("[damper.fluid]\ntemperature = 3e-7\n", "temperature = 3e-07 [K]"),

@@ -10,7 +10,6 @@ from hypothesis import strategies as st
 
 import damperlab as dl
 from damperlab.parameters import field_info, load_parameters, parameter_hash, to_toml
-from damperlab.parameters.schema import RANGES
 
 from parameter_mutations import mutate
 
@@ -92,10 +91,9 @@ def test_mutated_file_gives_a_clean_error_or_a_valid_set(folder, raw):
 
 
 def value_in_range(path):
-    obj = P
-    for part in path.split(".")[:-1]:
-        obj = getattr(obj, part)
-    low, high, _ = RANGES[f"{type(obj).__name__}.{path.rsplit('.', 1)[1]}"]
+    if isinstance(FLAT[path], bool):
+        return st.booleans()
+    low, high, _ = field_info(path)["range"]
     if path == "test.seed":
         return st.integers(low, high)
     return st.floats(min_value=low, max_value=high, allow_nan=False, allow_infinity=False)

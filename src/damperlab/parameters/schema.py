@@ -142,6 +142,8 @@ class Section:
                 value = check_number(f.name, getattr(self, f.name), f.metadata["unit"],
                                      plausible_range(type(self), f.name))
                 object.__setattr__(self, f.name, value)
+            elif f.type in ("bool", bool) and not isinstance(getattr(self, f.name), bool):
+                raise ParameterError(f"{f.name}: expected true or false, got {getattr(self, f.name)!r:.60}")
 
 
 # --------------------------------------------------------------------------- valves

@@ -113,6 +113,7 @@ def test_set_accepts_quantities_and_names(capsys):
     assert set_value("damper.geometry.gas_pressure", "8 bar") == {"value": 8.0, "unit": "bar"}
     assert set_value("damper.fluid.temperature", "-3.5e1degC") == {"value": -35.0, "unit": "degC"}
     assert set_value("damper.topmount.stiffness", "2e5") == 2e5
+    assert set_value("damper.thermal.enabled", "true") is True and set_value("a.b", "False") is False
     assert set_value("name", "123") == "123" and set_value("name", '"my test"') == "my test"
     assert main(["params", "show", "--set", "damper.geometry.gas_pressure=8 bar", "--set", "name=mytest",
                  "--set", "damper.fluid.temperature=36 degC"]) == 0

@@ -28,9 +28,12 @@ _QUANTITY = re.compile(r"([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([^\d\s.+
 
 def set_value(path: str, text: str):
     """The value of ``--set PATH=TEXT``: a number with a unit (``8 bar`` → ``{"value": 8.0, "unit": "bar"}``),
-    a Python literal (number, list, quoted string), or else the text itself (always for ``name``)."""
+    ``true``/``false`` (TOML's spelling), a Python literal (number, list, quoted string), or else
+    the text itself (always for ``name``)."""
     if path == "name":
         return text[1:-1] if len(text) > 1 and text[0] == text[-1] and text[0] in "'\"" else text
+    if text.lower() in ("true", "false"):
+        return text.lower() == "true"
     try:
         return ast.literal_eval(text)
     except (ValueError, SyntaxError, TypeError, MemoryError, RecursionError):

@@ -3,12 +3,24 @@
 The virtual rig makes a 10 s random test at hidden "true" Table 3 values (c_TM = 20 N s/m,
 Cd_sv = 0.45, zeta_v = 1.2, A_L = 1e-11 m^2) with 0.01 m/s^2 rms accelerometer noise; the
 calibration starts from the paper's Table 3 estimates (the default parameter set) and uses the
-default settings: bounded trust-region Levenberg-Marquardt (scipy "trf"), forward-difference
-Jacobian with the columns run on 2 worker processes. Prints wall time, iterations, model runs,
-the time of one model run and of one Jacobian, and the estimate; with ``--noise-floor`` the
-calibration is told the sensor's noise floor (2·rms²/fs, as from a datasheet) as well.
+default settings: Levenberg-Marquardt (MINPACK on sin-transformed bounds; ``--method trf`` for
+SciPy's bounded trust-region reflective), forward-difference Jacobian with the columns run on 2
+worker processes. Prints wall time, iterations, model runs, the time of one model run and of one
+Jacobian, and the estimate; with ``--noise-floor`` the calibration is told the sensor's noise
+floor (2·rms²/fs, as from a datasheet) as well.
 
-Run: ``.venv/bin/python benchmarks/calibrate.py [--noise-floor]`` (a script, not a test).
+``--discrepancy``: issue 10's case instead: truth Cd_sv = 0.35, zeta_v = 1.0 (c_TM 20, A_L 1e-11),
+virtual rig with 60 N friction, model with 30 N, 0.02 m/s^2 noise (noise floor given), Table 3
+free; then the same with the friction force freed (20-80 N). Prints both summaries (verdicts).
+
+``--coverage N``: N noise realisations of one test (``--duration``, default 10 s), each
+calibrated with c_TM, Cd_sv and zeta_v free (truth as above without discrepancy, Cd_sv 0.45,
+zeta_v 1.2), started at the truth (the intervals describe the optimum the noise moves the
+estimate to; ``--from-prior`` starts at Table 3 instead, which tests the optimiser as well);
+prints how often each 95 % interval holds the truth and the lack-of-fit verdicts.
+
+Run: ``.venv/bin/python benchmarks/calibrate.py [--noise-floor] [--discrepancy] [--coverage N]``
+(a script, not a test).
 """
 
 from __future__ import annotations
@@ -19,6 +31,8 @@ import time
 import numpy as np
 
 import damperlab as dl
+from damperlab.calibration.free import TABLE3
+from damperlab.measurement import Measurement
 from damperlab.calibration import calibrate
 from damperlab.spectra import white_noise_psd
 from damperlab.synthesize import synthesize
@@ -41,13 +55,66 @@ def run_times(log) -> tuple[list[float], list[float]]:
     return single, batches
 
 
+def discrepancy_case(duration: float, method: str, multistart: int = 1) -> None:
+    """Issue 10's model-discrepancy case, then the same with friction freed."""
+    params = dl.default_parameters()
+    truth = dl.replace(params, {**TRUTH, "rig.servo_valve.discharge_coefficient": 0.35,
+                                "rig.servo_valve.damping_ratio": 1.0}, source="benchmark truth")
+    measurement = synthesize(truth, dl.RandomDrive(duration=duration, seed=7), noise=0.02, seed=1,
+                             discrepancy="friction")
+    floor = white_noise_psd(0.02, params.test.output_rate)
+    for free in ([f.path for f in TABLE3], [*(f.path for f in TABLE3), "damper.friction.max_force:20:80"]):
+        t0 = time.perf_counter()
+        result = calibrate(measurement, params, free=free, method=method, noise_floor=floor, max_iterations=60,
+                           multistart=multistart if len(free) > len(TABLE3) else 1)
+        print(f"--- {len(free)} free, {time.perf_counter() - t0:.1f} s, status: {result.runs[0]['status']}")
+        print(result.summary())
+
+
+def coverage(seeds: int, duration: float, method: str, from_prior: bool = False) -> None:
+    """Coverage of the 95 % intervals over noise realisations (see the module notes)."""
+    params = dl.default_parameters()
+    true = {"damper.topmount.damping": 20.0, "rig.servo_valve.discharge_coefficient": 0.45,
+            "rig.servo_valve.damping_ratio": 1.2}
+    clean = synthesize(dl.replace(params, true), dl.RandomDrive(duration=duration, seed=7))
+    floor = white_noise_psd(0.02, params.test.output_rate)
+    rng = np.random.default_rng(2026)
+    hits, verdicts = [], []
+    t0 = time.perf_counter()
+    for seed in range(seeds):
+        channels = dict(clean.channels)
+        channels["rod_acceleration"] = clean["rod_acceleration"] + 0.02 * rng.standard_normal(clean.n_samples)
+        noisy = Measurement(channels, clean.sample_rate, clean.units, dict(clean.metadata), synthetic=True)
+        result = calibrate(noisy, params, free=list(true), method=method, noise_floor=floor, seed=seed,
+                           start=None if from_prior else true)
+        u = result.uncertainty
+        hits.append([bool(u.lower[i] <= true[p] <= u.upper[i]) for i, p in enumerate(result.paths)])
+        verdicts.append(result.lack_of_fit["verdict"])
+        print(f"seed {seed}: " + ", ".join(f"{p.rsplit('.', 1)[-1]} {result.values[p]:.4g} [{u.lower[i]:.4g}, "
+                                           f"{u.upper[i]:.4g}]" for i, p in enumerate(result.paths))
+              + f"; {verdicts[-1]} ({result.lack_of_fit['ratio']:.2f}x)", flush=True)
+    counts = np.sum(hits, axis=0)
+    print(f"{seeds} realisations of a {duration:g} s test, {time.perf_counter() - t0:.0f} s: truth inside the 95 % "
+          + ", ".join(f"{p.rsplit('.', 1)[-1]} {c}/{seeds}" for p, c in zip(true, counts))
+          + "; verdicts " + ", ".join(f"{v}: {verdicts.count(v)}" for v in sorted(set(verdicts))))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=10.0, help="test length [s]")
     parser.add_argument("--noise", type=float, default=0.01, help="accelerometer noise rms [m/s^2]")
     parser.add_argument("--workers", type=int, default=None, help="Jacobian processes (default min(2, cores))")
     parser.add_argument("--noise-floor", action="store_true", help="give the calibration the sensor's noise floor")
+    parser.add_argument("--method", default="lm", help="optimiser (lm, trf, gd, nm)")
+    parser.add_argument("--discrepancy", action="store_true", help="issue 10's friction-discrepancy case")
+    parser.add_argument("--coverage", type=int, metavar="N", help="coverage over N noise realisations")
+    parser.add_argument("--multistart", type=int, default=1, help="starts of the friction-freed fit (--discrepancy)")
+    parser.add_argument("--from-prior", action="store_true", help="coverage runs start at Table 3, not the truth")
     args = parser.parse_args()
+    if args.discrepancy:
+        return discrepancy_case(args.duration, args.method, args.multistart)
+    if args.coverage:
+        return coverage(args.coverage, args.duration, args.method, args.from_prior)
 
     params = dl.default_parameters()
     truth = dl.replace(params, TRUTH, source="benchmark truth")
@@ -60,10 +127,10 @@ def main() -> None:
     t0 = time.perf_counter()
     floor = white_noise_psd(args.noise, params.test.output_rate) if args.noise_floor else 0.0
     print(f"noise floor given to the calibration: {floor:.3g} (m/s^2)^2/Hz")
-    result = calibrate(measurement, params, method="lm", workers=args.workers, noise_floor=floor)
+    result = calibrate(measurement, params, method=args.method, workers=args.workers, noise_floor=floor)
     wall = time.perf_counter() - t0
     run = result.runs[0]
-    single, batches = run_times(result.evaluations["lm"])
+    single, batches = run_times(result.evaluations[args.method])
     print(f"wall time {wall:.1f} s (optimiser {run['wall_time']:.1f} s + 2 runs for the time series), "
           f"iterations {run['iterations']}, model runs {run['evaluations']}, status: {run['status']}")
     print(f"one model run in this process: median {np.median(single):.2f} s ({len(single)} runs); one "

@@ -145,7 +145,7 @@ class CalibrationResult:
             flag = ("  NOT IDENTIFIABLE: " if not u.identifiable[i] else "  note: " if u.reasons[i] else "") \
                 + "; ".join(u.reasons[i])
             lines.append(f"  {f.path} = {self.estimate[i]:.5g} [{f.unit}], {u.level:.0%} interval "
-                         f"[{u.lower[i]:.4g}, {u.upper[i]:.4g}]{truth}{flag}")
+                         f"[{u.lower[i]:.4g}, {u.upper[i]:.4g}] (range effect {u.effect[i]:.2g}){truth}{flag}")
         lines.append(comparison_table(self.runs))
         return "\n".join(lines)
 

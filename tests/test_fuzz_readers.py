@@ -74,7 +74,7 @@ def test_hdf5_library_crash_and_hang_become_input_errors(tmp_path, monkeypatch):
         _isolate.parse_isolated(_segfault, path, "HDF5")
     monkeypatch.setattr(_isolate, "BASE_TIME", 0.5)
     start = time.monotonic()
-    with pytest.raises(InputError, match=r"x\.h5: reading the HDF5 file did not finish within 1 s"):
+    with pytest.raises(InputError, match=r"x\.h5: reading the HDF5 file did not finish within \d+ s"):
         _isolate.parse_isolated(_spin, path, "HDF5")
     assert time.monotonic() - start < 5
     with pytest.raises(InputError, match=r"x\.h5: the HDF5 file needs more memory"):

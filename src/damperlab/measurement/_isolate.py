@@ -18,17 +18,19 @@ import select
 import signal
 import time
 import traceback
+import warnings
 
 from ..errors import InputError
 
-BASE_TIME = 5.0  # time limit for any file [s] ...
+BASE_TIME = 4.0  # CPU time allowed for any file [s] ...
 RATE_FLOOR = 50e6  # ... plus its size read at this rate [bytes/s]
+WALL_FACTOR = 3.0  # wall-clock limit: this times the CPU limit (a busy machine is slower; a deadlock uses no CPU)
 MEMORY_BUDGET = 2 << 30  # address space a parse may add, besides 16 bytes per byte of file [bytes]
 ISOLATE = hasattr(os, "fork") and os.environ.get("DAMPERLAB_ISOLATE_READERS", "1") != "0"
 
 
 def time_limit(size: int) -> float:
-    """Time allowed to parse a file of ``size`` bytes [s]."""
+    """CPU time allowed to parse a file of ``size`` bytes [s] (wall clock: :data:`WALL_FACTOR` times it)."""
     return BASE_TIME + size / RATE_FLOOR
 
 
@@ -47,11 +49,13 @@ def parse_isolated(parse, path, what: str, *args):
     if not ISOLATE:
         return _guarded(parse, path, what, *args)
     size = path.stat().st_size
-    limit = time_limit(size)
+    cpu_limit = time_limit(size)
     read_end, write_end = os.pipe()
     gc.freeze()  # the child then neither scans nor copies the parent's objects
     try:
-        pid = os.fork()
+        with warnings.catch_warnings():  # Python >= 3.12 warns of fork with threads: the time limit covers it
+            warnings.simplefilter("ignore", DeprecationWarning)
+            pid = os.fork()
     except OSError:
         gc.unfreeze()
         os.close(read_end)
@@ -65,6 +69,7 @@ def parse_isolated(parse, path, what: str, *args):
         try:
             gc.disable()
             _cap_memory(MEMORY_BUDGET + 16 * size)
+            _cap_cpu(cpu_limit)
             try:
                 payload = ("ok", _guarded(parse, path, what, *args))
             except InputError as exc:
@@ -77,6 +82,7 @@ def parse_isolated(parse, path, what: str, *args):
         finally:
             os._exit(code)
     os.close(write_end)
+    limit = WALL_FACTOR * cpu_limit
     chunks, deadline = [], time.monotonic() + limit
     try:
         while True:
@@ -94,6 +100,9 @@ def parse_isolated(parse, path, what: str, *args):
     finally:
         os.close(read_end)
     _, status = os.waitpid(pid, 0)
+    if os.WIFSIGNALED(status) and os.WTERMSIG(status) == signal.SIGXCPU:
+        raise InputError(f"{path}: reading the {what} file did not finish within {cpu_limit:.0f} s of CPU time "
+                         "(a corrupt file?)")
     if os.WIFSIGNALED(status):
         name = signal.Signals(os.WTERMSIG(status)).name
         raise InputError(f"{path}: the {what} library crashed reading the file ({name}); the file is corrupt")
@@ -127,6 +136,18 @@ def describe(exc: BaseException) -> str:
     where = traceback.extract_tb(exc.__traceback__)[-1:] if exc.__traceback__ else []
     origin = f" in {os.path.basename(where[0].filename)}" if where else ""
     return f"{type(exc).__name__}{origin}: {text[:300]}"
+
+
+def _cap_cpu(seconds: float) -> None:
+    """SIGXCPU after ``seconds`` more CPU time of this process, SIGKILL a second later."""
+    try:
+        import resource
+
+        used = resource.getrusage(resource.RUSAGE_SELF)
+        now = used.ru_utime + used.ru_stime
+        resource.setrlimit(resource.RLIMIT_CPU, (int(now + seconds) + 1, int(now + seconds) + 2))
+    except (ImportError, OSError, ValueError):
+        pass
 
 
 def _cap_memory(extra: int) -> None:

@@ -92,8 +92,9 @@ def _verdicts(f: OutputFolder, d: dict, free: list, unc: dict, story: Story, ide
     if lof:
         trust = lof.get("trustworthy", d.get("trustworthy"))
         status = {True: "ok", False: "fail"}.get(trust, "info")
-        story.verdict("lack of fit", status, f"{f.label}: {lof.get('verdict', '?')} — {lof.get('message', '')}".strip(" —"),
-                      ident)
+        verdict, message = str(lof.get("verdict", "?")), str(lof.get("message", ""))
+        text = message if message.startswith(verdict) else f"{verdict} — {message}".strip(" —")
+        story.verdict("lack of fit", status, f"{f.label}: {text}", ident)
     elif "verdict" in d:
         story.verdict("lack of fit", "info", f"{f.label}: {d['verdict']}", ident)
     else:

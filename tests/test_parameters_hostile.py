@@ -264,3 +264,18 @@ def test_loader_refuses_what_is_not_a_small_regular_file(tmp_path):
         load_parameters(big)
     with pytest.raises(dl.InputError, match="no such parameter file"):
         load_parameters(tmp_path / "missing.toml")
+
+
+@pytest.mark.parametrize("content,needle", [
+    (b"delta_p [bar],flow [l/min]\n0,0\n\xff,1\n", "not UTF-8"),
+    (b"delta_p [bar],flow [l/min]\n0,0\n" + b"1" * 200_000 + b",1\n", "not a valid CSV file"),
+    (b"delta_p [bar],flow [l/min]\n0,0\n1\x00,1\n", "line 3, column 'delta_p \\[bar\\]': not a number"),
+    (b'delta_p [bar],flow [l/min]\n0,0\n"1,1\n', "not a number"),
+])
+def test_valve_csv_errors_instead_of_crashes(tmp_path, content, needle):
+    (tmp_path / "v.csv").write_bytes(content)
+    with pytest.raises(dl.InputError, match=needle):
+        load_text(tmp_path, '[damper.valves.piston_rebound]\ncsv = "v.csv"\n')
+    os.mkfifo(tmp_path / "fifo.csv")  # reading it would block forever
+    with pytest.raises(dl.InputError, match="not a regular file"):
+        load_text(tmp_path, '[damper.valves.piston_rebound]\ncsv = "fifo.csv"\n')

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import io
 import math
 from pathlib import Path
 from typing import Any
@@ -15,6 +16,7 @@ from .schema import ParametricValve, ValveTable
 
 VALVE_KINDS = {"table": ValveTable, "parametric": ParametricValve}
 VALVE_EDGE_KEYS = {"pressure_unit", "flow_unit", "csv"}
+MAX_CSV_BYTES = 4 * 2 ** 20  # 10,000 points (MAX_VALVE_POINTS) of two numbers are well under 1 MB
 
 
 def convert_valve_units(section: dict[str, Any], path: str, origin: str, base_dir: Path | None,
@@ -84,10 +86,20 @@ def read_valve_csv(path: str | Path) -> tuple[list[float], list[float]]:
     """
     path = Path(path)
     try:
-        with path.open(newline="") as fh:
-            rows = [r for r in csv.reader(fh) if r and any(c.strip() for c in r)]
+        if not path.is_file():
+            raise InputError(f"{path}: no such valve table" if not path.exists() else f"{path}: not a regular file")
+        if path.stat().st_size > MAX_CSV_BYTES:
+            raise InputError(f"{path}: {path.stat().st_size} bytes; a valve table may hold at most {MAX_CSV_BYTES}")
+        raw = path.read_bytes()
     except OSError as exc:
         raise InputError(f"{path}: cannot read valve table ({exc.strerror})") from None
+    try:
+        text = raw.decode("utf-8").removeprefix("\ufeff")
+        rows = [r for r in csv.reader(io.StringIO(text, newline="")) if r and any(c.strip() for c in r)]
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: not UTF-8 text (byte {exc.start}); save the valve table as UTF-8") from None
+    except csv.Error as exc:
+        raise InputError(f"{path}: not a valid CSV file ({exc})") from None
     if len(rows) < 3:
         raise InputError(f"{path}: a valve table needs a header and at least 2 rows, got {len(rows)} rows")
     header = [h.strip() for h in rows[0]]

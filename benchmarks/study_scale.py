@@ -92,6 +92,8 @@ def main(argv=None) -> int:
     parser.add_argument("--workers", type=int, default=2, help="workers of the parallel runs")
     parser.add_argument("--duration", type=float, default=0.5, help="simulated test duration per run [s]")
     parser.add_argument("--backends", default="pool,dask", help="comma-separated: pool, dask")
+    parser.add_argument("--stages", default="baseline,small,large",
+                        help="comma-separated subset of baseline (1 worker), small, large (default: all three)")
     parser.add_argument("--tracemalloc", action="store_true", help="also trace Python allocations (slow)")
     parser.add_argument("--child", nargs=6, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -106,13 +108,18 @@ def main(argv=None) -> int:
     print(header)
     rows = {}
     for backend in args.backends.split(","):
-        for workers, samples in ((1, args.baseline_samples), (args.workers, args.small_samples),
-                                 (args.workers, args.samples)):
+        plan = {"baseline": (1, args.baseline_samples), "small": (args.workers, args.small_samples),
+                "large": (args.workers, args.samples)}
+        for stage in args.stages.split(","):
+            workers, samples = plan[stage]
             r = measure(backend, workers, samples, args.duration, args.tracemalloc)
             rows[backend, workers, samples] = r
             print(f"{backend:>7} {workers:>7} {r['runs']:>6} {r['failed']:>6} {r['seconds']:>9.1f} "
                   f"{r['runs_per_s']:>7.1f} {r['maxrss_MB']:>13.0f} {r['tracemalloc_peak_MB']:>16.1f} "
                   f"{r['load_start']:>4.1f}-{r['load_end']:<4.1f}", flush=True)
+        keys = [(backend, *plan[stage]) for stage in ("baseline", "small", "large")]
+        if not all(key in rows for key in keys):
+            continue  # the summary needs all three stages
         one = rows[backend, 1, args.baseline_samples]
         small, large = rows[backend, args.workers, args.small_samples], rows[backend, args.workers, args.samples]
         efficiency = large["runs_per_s"] / (args.workers * one["runs_per_s"])

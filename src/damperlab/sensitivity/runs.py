@@ -11,7 +11,7 @@ import numpy as np
 
 from ..errors import InputError, SimulationError
 from ..executor import Executor, TaskOutcome
-from ..parameters import Parameters, flatten, parameter_hash, replace
+from ..parameters import Parameters, flatten, replace
 from .store import StudyStore, key_from_hash
 
 

@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import resource
 import socket
 import statistics
 import sys
@@ -113,25 +115,34 @@ def main() -> None:
             server.should_exit = True
             thread.join(10)
     sim = statistics.median(t["simulate_s"] for t in timings)
+    sim_cpu = statistics.median(t["simulate_cpu_s"] for t in timings)
+    fv_cpu = statistics.median(t["fv_cpu_s"] for t in timings if t["fv_cpu_s"] is not None)
     fv = statistics.median(t["fv_wait_s"] for t in timings)
     print(f"latency, {how}, {len(times)} topmount changes: median {statistics.median(times):.3f} s, "
           f"min {min(times):.3f} s, max {max(times):.3f} s (target <= 0.5 s)")
     print(f"  inside: random test {sim:.3f} s, then waiting for the F-v ladder (a worker process) {fv:.3f} s "
           f"(medians; F-v cache hits: "
           f"{sum(t['fv_cached'] for t in timings)} of {len(timings)} cached)")
+    print(f"  CPU time: random test {sim_cpu:.3f} s, F-v ladder {fv_cpu:.3f} s (medians; load average "
+          f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
 
     params = dl.default_parameters()
-    evaluator = Evaluator(params)
+    evaluator = Evaluator(params, parallel=False)  # only its F-v target is needed here
     tolerances = {c["path"]: {"tolerance": c["tolerance"], "distribution": c["distribution"]}
                   for c in ctl.describe(params) if c["group"] != "Drive"}
     start = time.perf_counter()
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
     result = run_monte_carlo(params, params, evaluator.target, tolerances, n=args.runs, workers=2,
                              duration=args.mc_duration)
     wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime + after.ru_stime) - (children.ru_utime + children.ru_stime)
     print(f"Monte Carlo: {args.runs} parts ({len(result['factors'])} toleranced factors, {args.mc_duration:g} s test "
           f"window, F-v ladder 'quick') on 2 workers: {wall:.1f} s (target <= 30 s); {result['failed']} failed; "
           f"inside the F-v band {100 * result['share_inside_fv']:.1f} %, 50-500 Hz at most +1 dB "
           f"{100 * result['share_under_target']:.1f} %")
+    print(f"  CPU time of the workers: {cpu:.1f} s ({cpu / args.runs:.3f} s per part); load average "
+          f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     top = result["drivers"]["level_dB"]["factors"][0]
     print(f"  top driver of the 50-500 Hz level: {top['path']} ({100 * top['share']:.1f} % of the variance)")
     sys.stdout.flush()

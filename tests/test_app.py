@@ -115,7 +115,7 @@ def test_requests_refused_unless_local_or_with_token(asgi, workdir):
     assert local.get("/api/info", headers={"host": "evil.example:8050"}).status_code == 403  # DNS rebinding
     assert local.post("/api/view", content=b"{}", headers={"content-type": "text/plain"}).status_code == 403
     assert local.post("/api/view", json={}, headers={"origin": "http://evil.example"}).status_code == 403
-    guarded = create_app(workdir=workdir, token="s3cret")
+    guarded = create_app(workdir=workdir, token="s3cret", parallel_fv=False)
     far = TestClient(guarded, base_url="http://10.1.2.3:8050", client=("192.0.2.7", 40000))
     assert far.get("/api/info").status_code == 403
     assert far.get("/api/info", headers={"x-damperlab-token": "wrong"}).status_code == 403
@@ -136,8 +136,8 @@ def test_real_server_without_token_refuses(workdir):
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    server = uvicorn.Server(uvicorn.Config(create_app(workdir=workdir, token="tok"), host="127.0.0.1", port=port,
-                                           log_level="error"))
+    app = create_app(workdir=workdir, token="tok", parallel_fv=False)
+    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="error"))
     thread = threading.Thread(target=server.run, daemon=True)
     thread.start()
     try:

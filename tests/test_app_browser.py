@@ -185,8 +185,8 @@ def test_request_without_token_refused_by_a_token_server(tmp_path, browser):
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    srv = uvicorn.Server(uvicorn.Config(create_app(workdir=tmp_path, token="t0ken"), host="127.0.0.1", port=port,
-                                        log_level="error"))
+    app = create_app(workdir=tmp_path, token="t0ken", parallel_fv=False)
+    srv = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="error"))
     thread = threading.Thread(target=srv.run, daemon=True)
     thread.start()
     try:

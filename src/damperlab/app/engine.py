@@ -45,6 +45,13 @@ def _simulate_options() -> dict:
     return {"accuracy_estimate": False} if "accuracy_estimate" in inspect.signature(simulate).parameters else {}
 
 
+def timed_fv_peaks(params: Parameters) -> tuple[dict, float]:
+    """:func:`damperlab.fv.quick.fv_peaks` of the page's programme and the CPU time it took [s]."""
+    c0 = time.process_time()
+    peaks = fv_peaks(params, FV_PROGRAMME)
+    return peaks, time.process_time() - c0
+
+
 def fv_key(params: Parameters) -> str:
     """Key of the F–v cache: every value except the random test's drive (its settling time kept)."""
     flat = {k: v for k, v in flatten(params).items() if not k.startswith("test.") or k == "test.settle_time"}
@@ -79,7 +86,7 @@ class Evaluator:
     def close(self) -> None:
         """Stop the F–v worker process."""
         if self._pool is not None:
-            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
 
     def _submit_fv(self, params: Parameters):
@@ -89,7 +96,7 @@ class Evaluator:
         try:
             if self._pool is None:
                 self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork"))
-            return self._pool.submit(fv_peaks, params, FV_PROGRAMME)
+            return self._pool.submit(timed_fv_peaks, params)
         except (OSError, RuntimeError, ValueError):  # no worker to be had: the F–v runs here
             self._parallel = False
             return None
@@ -105,11 +112,11 @@ class Evaluator:
         result = None
         if future is not None:
             try:
-                result = future.result()
+                result, self.last_fv_cpu = future.result()
             except BrokenProcessPool:  # the worker died: start afresh next time, run this one here
                 self._pool = None
         if result is None:
-            result = fv_peaks(params, FV_PROGRAMME)
+            result, self.last_fv_cpu = timed_fv_peaks(params)
         with self._lock:
             self._fv_cache[key] = result
             while len(self._fv_cache) > FV_CACHE_SIZE:
@@ -119,6 +126,8 @@ class Evaluator:
     def _compute(self, params: Parameters) -> dict[str, Any]:
         t0 = time.perf_counter()
         future = self._submit_fv(params)
+        self.last_fv_cpu = None
+        c0 = time.thread_time()
         try:
             result = simulate(params, RandomDrive.from_test(params.test), **_simulate_options())
         except BaseException:
@@ -126,13 +135,15 @@ class Evaluator:
                 future.cancel()
             raise
         t1 = time.perf_counter()
+        cpu = time.thread_time() - c0
         peaks, cached = self.fv(params, future)
         t2 = time.perf_counter()
         acc = result["rod_acceleration"]
         f, psd = welch_psd(acc, result.sample_rate)
         return {"result": result, "f": f, "psd": psd, "peaks": peaks, "fv_cached": cached,
                 "band_rms": band_rms(f, psd, [(lo, hi) for _, lo, hi in BANDS]),
-                "timing": {"simulate_s": t1 - t0, "fv_wait_s": t2 - t1, "fv_parallel": future is not None}}
+                "timing": {"simulate_s": t1 - t0, "simulate_cpu_s": cpu, "fv_wait_s": t2 - t1,
+                           "fv_cpu_s": self.last_fv_cpu, "fv_parallel": future is not None}}
 
     # ------------------------------------------------------------------ the view
     def view(self, params: Parameters, changes: dict | None = None) -> dict[str, Any]:

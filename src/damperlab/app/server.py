@@ -144,12 +144,13 @@ def reply(data: Any, status: int = 200) -> Response:
 class AppState:
     """Baseline, evaluator, working directory and the Monte Carlo job of one server."""
 
-    def __init__(self, params: Parameters, params_file: str | None, workdir: Path, workers: int | None):
+    def __init__(self, params: Parameters, params_file: str | None, workdir: Path, workers: int | None,
+                 parallel_fv: bool = True):
         self.baseline = params
         self.params_file = params_file
         self.workdir = Path(workdir)
         self.workers = workers
-        self.evaluator = Evaluator(params)
+        self.evaluator = Evaluator(params, parallel=parallel_fv)
         self.mc: dict[str, Any] = {"state": "idle"}
         self.mc_lock = threading.Lock()
 
@@ -180,7 +181,7 @@ def _guarded(handler):
 
 
 def create_app(params: Parameters | None = None, *, params_file: str | None = None, workdir: str | Path = ".",
-               token: str | None = None, workers: int | None = None):
+               token: str | None = None, workers: int | None = None, parallel_fv: bool = True):
     """The ASGI application of the what-if page.
 
     Parameters
@@ -195,12 +196,14 @@ def create_app(params: Parameters | None = None, *, params_file: str | None = No
         Access token; without it only loopback clients are served.
     workers : int, optional
         Worker processes of the Monte Carlo (default: the available cores).
+    parallel_fv : bool
+        Run the F–v ladder in a worker process beside the random test (default).
     """
     from starlette.concurrency import run_in_threadpool
 
     if params is None:
         params = load_parameters(params_file) if params_file else default_parameters()
-    state = AppState(params, params_file, Path(workdir), workers)
+    state = AppState(params, params_file, Path(workdir), workers, parallel_fv)
 
     async def index(request: Request) -> Response:
         text = resources.files("damperlab.app").joinpath("static/index.html").read_text(encoding="utf-8")

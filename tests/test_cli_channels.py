@@ -126,3 +126,18 @@ def test_bad_mapping_exits_2_with_one_line(lab, capsys, tmp_path, args, message)
     import re
 
     assert re.search(message, err), err
+
+
+@pytest.mark.parametrize("fmt", ["csv", "lvm", "mdf4", "uff58"])
+def test_corrupt_lab_file_exits_2_with_one_line(lab, capsys, tmp_path, fmt):
+    import gc
+
+    _, files, _ = lab
+    raw = files[fmt].read_bytes()
+    path = tmp_path / ("cut" + files[fmt].suffix)
+    path.write_bytes(raw[:len(raw) // 3] + b"\x00\xff" * 8)
+    code = main(["calibrate", "--measurement", str(path), *MAPPING, *CALIBRATE, "--out", str(tmp_path / "c")])
+    gc.collect()  # a half-built parser object's __del__ must not print a traceback either
+    err = capsys.readouterr().err
+    assert code == 2 and str(path) in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err

@@ -9,7 +9,9 @@ are checked against the file's size (allowing for DEFLATE-compressed data blocks
 
 from __future__ import annotations
 
+import gc
 import logging
+import sys
 import warnings
 from contextlib import contextmanager
 
@@ -49,22 +51,27 @@ def read_mdf4(path, *, channels=None, units=None, rate=None) -> Measurement:
                          "(pip install 'damperlab[formats]')") from None
     path = require_file(path)
     size = path.stat().st_size
-    with _quiet():
+    problem = raw = None
+    with _quiet():  # the parser's exceptions are turned into text here, outside any traceback kept later
         try:
             mdf = MDF(path)
         except Exception as exc:  # noqa: BLE001 - any failure of the parser is a bad file
-            raise InputError(f"{path}: unreadable MDF file: {_reason(exc)}") from None
-        try:
-            raw = _record(mdf, path, size, channels)
-        except InputError:
-            raise
-        except Exception as exc:  # noqa: BLE001
-            raise InputError(f"{path}: unreadable MDF file: {_reason(exc)}") from None
-        finally:
+            problem, mdf = f"{path}: unreadable MDF file: {_reason(exc)}", None
+        if mdf is not None:
             try:
-                mdf.close()
-            except Exception:  # noqa: BLE001 - closing a broken file must not mask the error
-                pass
+                raw = _record(mdf, path, size, channels)
+            except InputError as exc:
+                problem = str(exc)
+            except Exception as exc:  # noqa: BLE001
+                problem = f"{path}: unreadable MDF file: {_reason(exc)}"
+            finally:
+                try:
+                    mdf.close()
+                except Exception:  # noqa: BLE001 - closing a broken file must not mask the error
+                    pass
+        mdf = None
+    if problem is not None:
+        raise InputError(problem)
     return assemble(path, raw, file_format="mdf4", channels=channels, units=units, rate=rate)
 
 
@@ -121,15 +128,22 @@ def _check_size(mdf, group, path, size, column):
 
 @contextmanager
 def _quiet():
-    """asammdf's log messages and warnings silenced (a bad file is reported by one InputError)."""
+    """asammdf's log messages, warnings and the errors of its half-built objects' ``__del__`` silenced.
+
+    A bad file is reported by one InputError; the objects of a failed parse are collected
+    before leaving, while the unraisable-exception hook ignores them.
+    """
     logger = logging.getLogger("asammdf")
-    level = logger.level
+    level, hook = logger.level, sys.unraisablehook
     logger.setLevel(logging.CRITICAL)
+    sys.unraisablehook = lambda unraisable: None
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             yield
     finally:
+        gc.collect()
+        sys.unraisablehook = hook
         logger.setLevel(level)
 
 

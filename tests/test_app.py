@@ -232,8 +232,8 @@ def test_fv_peaks_are_those_of_fv_from_model():
 
 def test_quick_fv_programme_matches_the_full_ladder():
     """The page's F–v (one analysed cycle) against the default two-cycle ladder."""
-    for p in (dl.default_parameters(), dl.replace(dl.default_parameters(), {STIFFNESS: 1.4e5,
-                                                                         "damper.valves.piston_rebound.flow_scale": 1.2})):
+    changed = dl.replace(dl.default_parameters(), {STIFFNESS: 1.4e5, "damper.valves.piston_rebound.flow_scale": 1.2})
+    for p in (dl.default_parameters(), changed):
         quick, full = fv_from_model(p, "quick"), fv_from_model(p, "default")
         for key in ("rebound_force", "compression_force", "rebound_velocity", "compression_velocity"):
             np.testing.assert_allclose(quick[key], full[key], rtol=0.01, err_msg=key)

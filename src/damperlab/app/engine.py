@@ -181,7 +181,8 @@ class Evaluator:
                               for d in ("rebound", "compression")},
                    "rows": fv_rows, "worst_margin": worst["margin"], "worst": worst,
                    "inside": all(r["inside"] for r in fv_rows)},
-            "time": {"t": _finite(now["result"].time[i0:i1]), "current": _finite(now["result"]["rod_acceleration"][i0:i1]),
+            "time": {"t": _finite(now["result"].time[i0:i1]),
+                     "current": _finite(now["result"]["rod_acceleration"][i0:i1]),
                      "baseline": _finite(base["result"]["rod_acceleration"][i0:i1]), "unit": "m/s^2"},
             "timing": {**now["timing"], "fv_cached": now["fv_cached"], "total_s": time.perf_counter() - t0},
         }

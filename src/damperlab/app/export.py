@@ -153,6 +153,6 @@ def export_view(view: Mapping[str, Any], changes: Mapping[str, float], command: 
                  + "</section>")
         toc.append(("mc", "Tolerance Monte Carlo"))
     stamp = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
-    write_text(path, html.page("damperlab what-if view", [f"exported {stamp}", f"parameter hash {view['parameter_hash']}"],
-                               toc, body))
+    subtitle = [f"exported {stamp}", f"parameter hash {view['parameter_hash']}"]
+    write_text(path, html.page("damperlab what-if view", subtitle, toc, body))
     return path

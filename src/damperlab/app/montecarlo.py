@@ -31,7 +31,8 @@ MAX_RUNS = 5000
 DEFAULT_DURATION = 2.0  # [s] analysed window of each part's random test
 
 
-def sample(params: Parameters, tolerances: Mapping[str, Mapping[str, Any]], n: int, seed: int) -> tuple[list[str], np.ndarray]:
+def sample(params: Parameters, tolerances: Mapping[str, Mapping[str, Any]], n: int,
+           seed: int) -> tuple[list[str], np.ndarray]:
     """Relative deviations δ (n × factors) of the toleranced factors.
 
     Parameters

@@ -32,7 +32,7 @@ from urllib.parse import parse_qs, urlsplit
 
 from starlette.applications import Starlette
 from starlette.requests import Request
-from starlette.responses import JSONResponse, PlainTextResponse, Response
+from starlette.responses import PlainTextResponse, Response
 from starlette.routing import Route
 
 from ..errors import InputError, SimulationError
@@ -293,8 +293,9 @@ def create_app(params: Parameters | None = None, *, params_file: str | None = No
     async def favicon(request: Request) -> Response:
         return Response(status_code=204)
 
-    routes = [Route("/", index), Route("/favicon.ico", favicon), Route("/static/{name}", static), Route("/api/info", info),
-              Route("/api/view", _guarded(view), methods=["POST"]), Route("/api/save", _guarded(save), methods=["POST"]),
+    routes = [Route("/", index), Route("/favicon.ico", favicon), Route("/static/{name}", static),
+              Route("/api/info", info), Route("/api/view", _guarded(view), methods=["POST"]),
+              Route("/api/save", _guarded(save), methods=["POST"]),
               Route("/api/command", _guarded(command), methods=["POST"]),
               Route("/api/export", _guarded(export), methods=["POST"]),
               Route("/api/montecarlo", _guarded(montecarlo_start), methods=["POST"]),

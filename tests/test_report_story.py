@@ -18,6 +18,7 @@ import pytest
 import damperlab as dl
 from damperlab.cli import main
 from damperlab.report import build_report
+from damperlab.tracking import tracking_response
 
 CHROMIUM = Path("/usr/bin/chromium")
 SIZE_LIMIT = 1_000_000  # [bytes] the report of a demo-sized set of outputs
@@ -120,7 +121,7 @@ def outputs(tmp_path_factory):
                  "--out", str(root / "soft")]) == 0
     for name in ("paper", "soft"):  # tracking responses as the demo writes them
         result = dl.SimulationResult.load(root / name / "result.nc")
-        response = dl.tracking.tracking_response(result, np.arange(1.0, 30.5, 1.0), nperseg=1024)
+        response = tracking_response(result, np.arange(1.0, 30.5, 1.0), nperseg=1024)
         _write(root / name / "tracking.json", {k: v.tolist() for k, v in response.items()})
     studies = root / "studies"
     studies.mkdir()
@@ -169,7 +170,7 @@ def test_several_runs_share_one_section_with_overlays(report):
 
 def test_named_tables_and_correlation_by_parameter_name(report):
     text = _text(report)
-    numbers = [int(n) for n in re.findall(r"Table (\d+)\.", text)]
+    numbers = [int(n) for n in re.findall(r"<caption>Table (\d+)\.", report.read_text())]
     assert numbers == sorted(numbers) and numbers[0] == 1 and len(set(numbers)) == len(numbers)
     assert re.search(r"Table \d+\. Parameter correlation at the estimate", text)
     assert "topmount.damping servo_valve.discharge_coefficient actuator.leakage_area" in text  # header by name

@@ -320,3 +320,10 @@ def test_lvm_saved_as_txt_is_read_as_lvm(tmp_path):
     m = read_measurement(text, channels=MAP)
     assert m.metadata["format"] == "lvm"
     _check(m)
+
+
+def test_mdf_file_that_aborted_asammdf_gives_an_input_error(tmp_path):
+    """Fuzz case 1192 (seed 0, a bit flip): asammdf 8.8.28's compiled code aborted the process in get_master."""
+    case = fuzzing.make_case("mdf4", 1192, tmp_path, seed=0)
+    outcome, detail = fuzzing.run_case(case, "mdf4", time_limit=30)
+    assert outcome in ("clean", "correct", "result"), detail

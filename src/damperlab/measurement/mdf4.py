@@ -1,5 +1,9 @@
 """ASAM MDF files (``.mf4``, ``.mdf``; version 4, also 3) through the optional ``asammdf`` package.
 
+The file is parsed in a child process (:func:`~damperlab.measurement._isolate.parse_isolated`):
+asammdf's compiled helpers can abort the process on a corrupt file (found by fuzzing: a
+bit-flipped data block made glibc abort in ``get_master``).
+
 Channels are looked up by name across all channel groups; the selected channels must share
 one time base (the master channel of their group, in s), which gives the sample rate. Values
 are the physical ones (the file's conversion rules applied by asammdf) with each channel's
@@ -19,6 +23,7 @@ import numpy as np
 
 from ..errors import InputError
 from ._common import RawRecord, assemble, require_file, select_channels
+from ._isolate import parse_isolated
 from .types import Measurement
 
 MAX_EXPANSION = 1032  # largest DEFLATE expansion ratio: the most data a compressed block can hold per byte
@@ -45,11 +50,19 @@ def read_mdf4(path, *, channels=None, units=None, rate=None) -> Measurement:
         ``metadata`` holds ``mdf_version``, ``recorded_at`` (ISO) and the groups read.
     """
     try:
-        from asammdf import MDF
+        import asammdf  # noqa: F401
     except ImportError:
         raise InputError(f"{path}: reading MDF needs the optional package asammdf "
                          "(pip install 'damperlab[formats]')") from None
     path = require_file(path)
+    raw = parse_isolated(_parse, path, "MDF", channels)  # asammdf's C code can abort on a corrupt file
+    return assemble(path, raw, file_format="mdf4", channels=channels, units=units, rate=rate)
+
+
+def _parse(path, channels) -> RawRecord:
+    """The selected channels of an MDF file as a RawRecord (run in a child by :func:`parse_isolated`)."""
+    from asammdf import MDF
+
     size = path.stat().st_size
     problem = raw = None
     with _quiet():  # the parser's exceptions are turned into text here, outside any traceback kept later
@@ -72,7 +85,7 @@ def read_mdf4(path, *, channels=None, units=None, rate=None) -> Measurement:
         mdf = None
     if problem is not None:
         raise InputError(problem)
-    return assemble(path, raw, file_format="mdf4", channels=channels, units=units, rate=rate)
+    return raw
 
 
 def _record(mdf, path, size, channels) -> RawRecord:

@@ -48,6 +48,7 @@ SIGNALS = {
     "base_compression_flow": "m^3/s", "base_intake_flow": "m^3/s",
     "actuator_pressure_a": "Pa", "actuator_pressure_b": "Pa", "actuator_volume_a": "m^3", "actuator_volume_b": "m^3",
     "spool_position": "-", "controller_command": "-", "tracking_error": "m",
+    "dissipated_power": "W", "base_valve_power": "W",
 }
 SIGNAL_NAMES = tuple(SIGNALS)
 N_SIGNALS = len(SIGNAL_NAMES)
@@ -288,6 +289,11 @@ def evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, dy, sig):
     sig[33] = x_v
     sig[34] = u
     sig[35] = err
+    # every restriction's Δp·q (each >= 0: a valve passes flow down its pressure drop) and friction's F·v
+    base_power = (p_com - p_res) * q_base
+    sig[36] = ((p_reb - p_com) * q_piston + base_power + (p_reb - p_res) * q_rg
+               + f_fric * (v_p - v_rod))
+    sig[37] = base_power
 
 
 def static_gas_force(params: Parameters) -> float:
@@ -326,8 +332,8 @@ def equilibrium_state(params: Parameters, model: CompiledModel) -> np.ndarray:
                                               d.rebound_area, d.compression_area)
 
         def mismatch(p):
-            m_res = d.oil_mass - (v_reb + v_com) / v_emu(p)
-            return damper.reserve_pressure(m_res, d.gas_mass, c["reserve_volume"], oil, gas, c["rt_over_m"],
+            m_res = c["oil_mass"] - (v_reb + v_com) / v_emu(p)
+            return damper.reserve_pressure(m_res, c["gas_mass"], c["reserve_volume"], oil, gas, c["rt_over_m"],
                                            c["atmospheric_pressure"], c["bulk_modulus"]) - p
         p_ini = params.damper.geometry.gas_pressure
         return brentq(mismatch, 1e-3 * p_ini, 1e3 * p_ini, xtol=1e-9, rtol=1e-14), v_reb, v_com

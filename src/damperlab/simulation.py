@@ -12,6 +12,8 @@ import numpy as np
 from .drives import Drive, RandomDrive
 from ._progress import progress_callback
 from .errors import AccuracyWarning, InputError, SimulationError
+from .condition import SIGNALS as CONDITION_SIGNALS
+from .condition import advance, initial_condition, is_active, model_at, oil_mass, rescale_chamber_masses
 from .model import N_STATES, SIGNAL_NAMES, SIGNALS, compile_parameters, equilibrium_state
 from .parameters import Parameters, default_parameters, parameter_hash
 from .result import SimulationResult
@@ -20,7 +22,10 @@ from .solver import DEFAULT_METHOD, STATUS_MESSAGES, integrate
 ACCURACY_WINDOW = 2.0  # length of the window integrated again for the accuracy estimate [s]
 ACCURACY_MIN_SAMPLES = 512  # one Welch segment of the preset
 ACCURACY_LIMIT_DB = 0.05  # the accuracy the README claims (log-PSD, max over the Welch bins to 500 Hz)
-RICHARDSON = 8.0 / 7.0  # error of the run from its difference to one with half the step, order 3
+HARD_CHUNKS = 3  # at most this many of the hardest chunks are integrated again
+HARD_CHUNK_EXCESS = 0.02  # ... when their solver effort exceeds the median chunk's by this fraction
+RICHARDSON = 1.5  # error of the run / its difference to one with half the step: 1/(1 - 2^-p) at the effective
+# order p = 1.6 measured on the paper's test (the finer run keeps 0.27 of the error, not the 1/8 of order 3)
 CHUNK_SECONDS = 1.0  # the integration runs in chunks of this length (progress, fixed so results never depend on it)
 
 
@@ -34,7 +39,8 @@ def package_version() -> str:
 
 def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *, output_rate: float | None = None,
              settle_time: float | None = None, substeps: int = 5, newton_tol: float = 1e-4,
-             method: str = DEFAULT_METHOD, accuracy_estimate: bool = True, progress=None) -> SimulationResult:
+             method: str = DEFAULT_METHOD, accuracy_estimate: bool = True, condition=None,
+             progress=None) -> SimulationResult:
     """Simulate the damper on the servo-hydraulic tester.
 
     Parameters
@@ -58,12 +64,18 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
         A-stable, 1.2–1.5× faster, about four times the error; see ``benchmarks/simulate.py``).
     accuracy_estimate : bool
         Estimate the solver's rod-acceleration PSD error (default): the first two seconds of
-        the window are integrated again with twice the substeps and a tenth of the Newton
-        tolerance from the same state, and the log-PSD difference (0–500 Hz, Richardson
-        factor 8/7 for an order-3 method) is stored as ``attrs["psd_error_estimate_dB"]``;
-        above :data:`ACCURACY_LIMIT_DB` an :class:`AccuracyWarning` is issued and
-        ``attrs["accuracy_warning"]`` says so. Costs about 40–50 % of a 10 s run; on the paper's
-        test the estimate (0.023 dB) lies above the error against a 4× finer run (0.015 dB).
+        the window, and up to three of its hardest one-second chunks (most model evaluations),
+        are integrated again with twice the substeps and a tenth of the Newton tolerance from
+        the same states; the log-PSD differences (0–500 Hz) times 1.5 (the measured effective
+        order) give ``attrs["psd_error_estimate_dB"]``. Above :data:`ACCURACY_LIMIT_DB` an
+        :class:`~damperlab.errors.AccuracyWarning` is issued and ``attrs["accuracy_warning"]``
+        says so. Costs 40–100 % of a run (README, Reliability); on the paper's test the
+        estimate is 0.031 dB against 0.015 dB measured against a 4× finer run.
+    condition : DamperCondition, optional
+        Temperature and nitrogen inventory at the start when the thermal or gas physics is on
+        (``damper.thermal.enabled``, ``damper.gas.enabled``); default
+        :func:`damperlab.condition.initial_condition`. Pass a previous result's
+        ``final_condition`` to continue from it (a warm-up, then a test).
     progress : bool or callable, optional
         True: a progress bar on stderr; a callable: called as ``progress(done, total)`` in
         simulated seconds, first with 0 once the solver is compiled (see :mod:`damperlab._progress`).
@@ -88,8 +100,12 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
     rate = float(output_rate or params.test.output_rate)
     settle = float(params.test.settle_time if settle_time is None else settle_time)
     start = _time.perf_counter()
-    model = compile_parameters(params)
+    base = compile_parameters(params)
+    slow = is_active(params)
+    state = (condition if condition is not None else initial_condition(params)) if slow else None
+    model = model_at(base, params, state) if slow else base
     y = equilibrium_state(params, model)
+    first_condition = state
     grid = drive.samples(rate, settle)
     n_settle = int(round(settle * rate))
     n_window = int(round(drive.duration * rate))
@@ -97,24 +113,32 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
     pieces = []
     total = n_settle + n_window
     done = 0
-    y_window = y.copy()
     compile_time = _warm_up(model, y, grid, -n_settle / rate, rate, substeps, newton_tol, method)
     loop_start = _time.perf_counter()
     progress, close_progress = progress_callback(progress, "simulate", "s")
     if progress is not None:  # compiled (or loaded from numba's cache): the integration starts now
         progress(0.0, total / rate)
+    starts, evaluations, held = [], [], []  # per window chunk: (first sample, state, model), solver effort, condition
     while done < total:
         n = min(chunk, (n_settle - done) if done < n_settle else total - done)
         t_start = (done - n_settle) / rate
+        if done >= n_settle:
+            starts.append((done - n_settle, y.copy(), model))
+            held.append(state)
+        stats = np.zeros(3, dtype=np.int64)
         status, t_end, sig = integrate(model, y, grid, t_start, n, rate, substeps=substeps, newton_tol=newton_tol,
-                                       method=method)
+                                       method=method, stats=stats)
         if status != 0:
             raise SimulationError(f"simulation failed at t = {t_end:.5f} s: {STATUS_MESSAGES[status]}", time=t_end)
         if done >= n_settle:
             pieces.append(sig)
+            evaluations.append(int(stats[0]) / n)
+        if slow:  # the slow condition follows the chunk; the next chunk runs with it
+            state = advance(state, params, sig.T, rate)
+            new_model = model_at(base, params, state)
+            rescale_chamber_masses(y, model, new_model)
+            model = new_model
         done += n
-        if done == n_settle:
-            y_window = y.copy()
         if progress is not None:
             progress(done / rate, total / rate)
     close_progress()
@@ -124,35 +148,88 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
         j, i = np.argwhere(bad)[0]
         raise SimulationError(f"signal {SIGNAL_NAMES[j]} is not finite at t = {i / rate:.5f} s", time=i / rate)
     elapsed = _time.perf_counter() - loop_start
-    accuracy = (_estimate_accuracy(model, y_window, grid, rate, signals, substeps, newton_tol, method)
+    accuracy = (_estimate_accuracy(starts, evaluations, grid, rate, signals, substeps, newton_tol, method)
                 if accuracy_estimate else {})
+    channels = {name: signals[i].copy() for i, name in enumerate(SIGNAL_NAMES)}
+    units = dict(SIGNALS)
+    if slow:
+        lengths = [p.shape[0] for p in pieces]
+        for name, values in (("oil_temperature", [c.temperature for c in held]),
+                             ("free_gas_ratio", [c.free_gas / oil_mass(params) for c in held]),
+                             ("dissolved_gas_mass", [c.dissolved_gas for c in held]),
+                             ("charge_gas_mass", [c.charge_gas for c in held])):
+            channels[name] = np.repeat(np.asarray(values, dtype=float), lengths)
+        units.update(CONDITION_SIGNALS)
+        accuracy["initial_condition"] = first_condition.to_dict()
+        accuracy["final_condition"] = state.to_dict()
     attrs = {"drive": type(drive).__name__, "drive_settings": drive_settings(drive), "output_rate": rate,
              "settle_time": n_settle / rate, "substeps": substeps, "newton_tol": newton_tol,
              "solver": f"{method} fixed step (numba)", "run_time": elapsed,
              "setup_time": loop_start - start - compile_time, "compile_time": compile_time,
              "parameter_hash": parameter_hash(params), "damperlab_version": package_version(),
              "n_states": N_STATES, **accuracy}
-    return SimulationResult(np.arange(n_window) / rate, {name: signals[i].copy() for i, name in
-                                                          enumerate(SIGNAL_NAMES)}, dict(SIGNALS), params, attrs)
+    return SimulationResult(np.arange(n_window) / rate, channels, units, params, attrs)
 
 
-def _estimate_accuracy(model, y_window, grid, rate, signals, substeps, newton_tol, method) -> dict:
-    """The built-in solver-error estimate of ``simulate`` (see its ``accuracy_estimate``)."""
+def _estimate_accuracy(starts, evaluations, grid, rate, signals, substeps, newton_tol, method) -> dict:
+    """The built-in solver-error estimate of ``simulate`` (see its ``accuracy_estimate``).
+
+    Two parts, the larger counts: the first ACCURACY_WINDOW seconds integrated again (the
+    error where the run is typical), and the same with the window's hardest chunks (the most
+    model evaluations per sample, when they stand out from the median by HARD_CHUNK_EXCESS)
+    integrated again too, all put into the whole record, whose PSD is compared with the run's:
+    a short event (a near-cavitation, a valve slamming) that dominates the error of the
+    whole run is found where the solver worked hardest.
+    """
     from .spectra import psd_difference_db
 
     n = min(int(round(ACCURACY_WINDOW * rate)), signals.shape[1])
     if n < ACCURACY_MIN_SAMPLES:
         return {"psd_error_estimate_dB": float("nan"),
                 "accuracy_note": f"not estimated: window shorter than {ACCURACY_MIN_SAMPLES} samples"}
-    start = _time.perf_counter()
-    status, _, fine = integrate(model, y_window.copy(), grid, 0.0, n, rate, substeps=2 * substeps,
-                                newton_tol=0.1 * newton_tol, method=method)
+    begin = _time.perf_counter()
     acc = SIGNAL_NAMES.index("rod_acceleration")
-    if status != 0 or not np.all(np.isfinite(fine[:, acc])):
-        estimate = float("inf")
-    else:
-        estimate = RICHARDSON * psd_difference_db(signals[acc, :n], fine[:, acc], rate, min(500.0, 0.5 * rate))
-    out = {"psd_error_estimate_dB": estimate, "accuracy_check_time": _time.perf_counter() - start}
+    f_max = min(500.0, 0.5 * rate)
+
+    def finer(k, count):
+        """``count`` samples from window chunk ``k`` on, again at the finer settings, each chunk with its model."""
+        y = starts[k][1].copy()
+        out, first = [], starts[k][0]
+        while count > 0 and k < len(starts):
+            end = starts[k + 1][0] if k + 1 < len(starts) else signals.shape[1]
+            m = min(count, end - first)
+            status, _, fine = integrate(starts[k][2], y, grid, first / rate, m, rate, substeps=2 * substeps,
+                                        newton_tol=0.1 * newton_tol, method=method)
+            if status != 0 or not np.all(np.isfinite(fine[:, acc])):
+                return None
+            out.append(fine[:, acc].copy())
+            if k + 1 < len(starts):
+                rescale_chamber_masses(y, starts[k][2], starts[k + 1][2])
+            first, count, k = first + m, count - m, k + 1
+        return np.concatenate(out)
+
+    record = signals[acc]
+    head = finer(0, n)
+    local = psd_difference_db(record[:n], head, rate, f_max) if head is not None else float("inf")
+    hard = [k for k in np.argsort(evaluations)[::-1][:HARD_CHUNKS]
+            if evaluations[k] > (1.0 + HARD_CHUNK_EXCESS) * np.median(evaluations)]
+    substituted = record.copy()
+    if head is not None:
+        substituted[:n] = head
+    for k in hard:
+        first = starts[k][0]
+        count = (starts[k + 1][0] if k + 1 < len(starts) else record.size) - first
+        if first < n:  # already in the head
+            continue
+        piece = finer(k, count)
+        if piece is None:
+            local = float("inf")
+            break
+        substituted[first:first + count] = piece
+    events = psd_difference_db(record, substituted, rate, f_max) if head is not None else float("inf")
+    estimate = RICHARDSON * max(local, events)
+    out = {"psd_error_estimate_dB": estimate, "accuracy_check_time": _time.perf_counter() - begin,
+           "accuracy_checked_chunks": [0] + [int(k) for k in hard]}
     if not estimate <= ACCURACY_LIMIT_DB:
         message = (f"the solver's estimated rod-acceleration PSD error is {estimate:.3g} dB, above "
                    f"{ACCURACY_LIMIT_DB} dB: the result may not meet the stated accuracy; rerun with more substeps "

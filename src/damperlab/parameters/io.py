@@ -130,7 +130,7 @@ def _build(cls: type, data: Mapping[str, Any], path: str, origin: str) -> Any:
     kwargs: dict[str, Any] = {}
     for name in names:
         if name not in data:
-            if name in ("kind", "flow_scale"):
+            if name in ("kind", "flow_scale", "laminar_share"):
                 continue
             raise ParameterError(f"{origin}: missing parameter {path}{name}")
         value, tp = data[name], types[name]
@@ -210,7 +210,7 @@ def _merge(base: dict[str, Any], update: Mapping[str, Any], path: str, origin: s
             raise ParameterError(f"{origin}: " + _unknown(full, key, list(base)))
         if isinstance(base[key], dict) and isinstance(value, Mapping):
             is_valve = full.startswith("damper.valves.") and full.count(".") == 2
-            if is_valve and (set(value) - {"flow_scale"}):
+            if is_valve and (set(value) - {"flow_scale", "laminar_share"}):
                 out[key] = dict(value)  # a new characteristic replaces the old one whole
             else:
                 out[key] = _merge(base[key], value, full + ".", origin)

@@ -76,6 +76,25 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "Controller.derivative": (0.0, 1e3, "Table 2 gives 0"),
     "Controller.feedforward": (0.0, 1e3, "Table 2 gives 0"),
     "Controller.command_limit": (1e-3, 10.0, "the normalised command saturates near 1"),
+    "ValveTable.laminar_share": (0.0, 1.0, "a share of the flow at the reference temperature"),
+    "ParametricValve.laminar_share": (0.0, 1.0, "a share of the flow at the reference temperature"),
+    "Thermal.viscosity_temperature_low": (200.0, 500.0, "a datasheet temperature, -73 to 227 degC"),
+    "Thermal.viscosity_low": (1e-7, 1e-1, "0.1 cSt to 100,000 cSt"),
+    "Thermal.viscosity_temperature_high": (200.0, 500.0, "a datasheet temperature, -73 to 227 degC"),
+    "Thermal.viscosity_high": (1e-7, 1e-1, "0.1 cSt to 100,000 cSt"),
+    "Thermal.thermal_expansion": (0.0, 5e-3, "mineral oils 6-8e-4 1/K"),
+    "Thermal.oil_heat_capacity": (500.0, 5000.0, "mineral oils 1.8-2.1 kJ/(kg K)"),
+    "Thermal.body_heat_capacity": (100.0, 2000.0, "steel 0.46-0.50 kJ/(kg K), aluminium 0.9"),
+    "Thermal.heat_transfer_coefficient": (0.1, 1000.0, "natural convection 5-25, forced air 25-250 W/(m^2 K)"),
+    "Thermal.outer_area": (1e-4, 10.0, "1 cm^2 to 10 m^2 of outer tube"),
+    "GasRelease.bunsen_coefficient": (0.0, 1.0, "air and nitrogen in mineral oils 0.07-0.1"),
+    "GasRelease.release_time": (1e-4, 1e4, "bubble growth takes milliseconds to seconds"),
+    "GasRelease.absorption_time": (1e-3, 1e6, "re-dissolution takes seconds to hours"),
+    "GasRelease.entrainment": (0.0, 1e-6, "kg of gas per joule through the base valve"),
+    "GasRelease.settling_time": (1e-2, 1e6, "bubbles rise out of the reserve in seconds to hours"),
+    "GasRelease.initial_saturation": (0.0, 2.0, "dissolved gas relative to saturation at the charge pressure"),
+    "Test.initial_temperature": (200.0, 500.0, "-73 to 227 degC covers any damper in service"),
+    "Test.ambient_temperature": (200.0, 500.0, "-73 to 227 degC covers any damper in service"),
     "Test.duration": (1e-2, 1e5, "10 ms to 28 h of analysed window; see also MAX_SAMPLES"),
     "Test.settle_time": (0.0, 1e3, "the slowest mode settles in well under a second"),
     "Test.output_rate": (10.0, 1e6, "10 Hz to 1 MHz of sampling"),
@@ -161,6 +180,8 @@ class ValveTable(Section):
     delta_p: tuple[float, ...] = field(metadata={"unit_array": "Pa", "doc": "pressure drop across the valve"})
     flow: tuple[float, ...] = field(metadata={"unit_array": "m^3/s", "doc": "volumetric flow through the valve"})
     flow_scale: float = quantity("-", "multiplier of the flow at a given pressure drop", default=1.0)
+    laminar_share: float = quantity("-", "viscous share of the flow at the reference temperature (thermal model)",
+                                    default=0.3)
     kind: str = "table"
 
     def __post_init__(self) -> None:
@@ -208,6 +229,8 @@ class ParametricValve(Section):
     laminar_pressure: float = quantity("Pa", "pressure drop of the laminar-turbulent transition")
     max_pressure: float = quantity("Pa", "largest pressure drop of the tabulation")
     flow_scale: float = quantity("-", "multiplier of the flow at a given pressure drop", default=1.0)
+    laminar_share: float = quantity("-", "viscous share of the flow at the reference temperature (thermal model)",
+                                    default=0.3)
     kind: str = "parametric"
 
 
@@ -284,6 +307,66 @@ class Friction(Section):
     reference_velocity: float = quantity("m/s", "reference velocity v_ref of the tanh law")
 
 
+def _check_switch(name: str, value: Any) -> None:
+    if not isinstance(value, bool):
+        raise ParameterError(f"{name}: expected true or false, got {value!r:.60}")
+
+
+@dataclass(frozen=True)
+class Thermal(Section):
+    """Oil properties against temperature and a lumped heat balance (docs/model.md, "Temperature").
+
+    Off (``enabled = false``) the model is isothermal at ``fluid.temperature`` exactly as
+    without this section. On, the oil + body temperature is a state heated by the power
+    dissipated in every restriction and by friction and cooled through the outer tube; the
+    valve tables, density and gas laws are taken as measured at ``fluid.temperature``.
+    """
+
+    enabled: bool = field(metadata={"doc": "temperature as a state (false: isothermal)"})
+    viscosity_temperature_low: float = quantity("K", "temperature of the first datasheet viscosity")
+    viscosity_low: float = quantity("m^2/s", "kinematic viscosity at viscosity_temperature_low")
+    viscosity_temperature_high: float = quantity("K", "temperature of the second datasheet viscosity")
+    viscosity_high: float = quantity("m^2/s", "kinematic viscosity at viscosity_temperature_high")
+    thermal_expansion: float = quantity("1/K", "volumetric thermal expansion coefficient of the oil")
+    oil_heat_capacity: float = quantity("J/(kg K)", "specific heat of the oil")
+    body_heat_capacity: float = quantity("J/(kg K)", "specific heat of the damper body (tube_mass)")
+    heat_transfer_coefficient: float = quantity("W/(m^2 K)", "outer tube to ambient air")
+    outer_area: float = quantity("m^2", "outer tube area exchanging heat with the air")
+
+    def __post_init__(self) -> None:
+        _check_switch("enabled", self.enabled)
+        super().__post_init__()
+        if not self.viscosity_temperature_low < self.viscosity_temperature_high:
+            raise ParameterError(f"viscosity_temperature_low = {self.viscosity_temperature_low!r} K must be below "
+                                 f"viscosity_temperature_high = {self.viscosity_temperature_high!r} K")
+        if not self.viscosity_low > self.viscosity_high:
+            raise ParameterError(f"viscosity_low = {self.viscosity_low!r} m^2/s must exceed viscosity_high = "
+                                 f"{self.viscosity_high!r} m^2/s (oil thins as it warms)")
+
+
+@dataclass(frozen=True)
+class GasRelease(Section):
+    """Dissolved and free nitrogen: Henry's law, release, re-absorption, entrainment (docs/model.md).
+
+    Off (``enabled = false``) the free gas stays at ``fluid.gas_oil_mass_ratio`` exactly as
+    without this section.
+    """
+
+    enabled: bool = field(metadata={"doc": "gas release and entrainment (false: fixed free gas)"})
+    bunsen_coefficient: float = quantity("-", "gas volume (0 degC, 1 atm) dissolved per oil volume per atmosphere")
+    release_time: float = quantity("s", "time constant of release from a supersaturated oil")
+    absorption_time: float = quantity("s", "time constant of re-absorption into an undersaturated oil")
+    entrainment: float = quantity("kg/J", "charge gas entrained into the reserve oil per joule dissipated in the "
+                                          "base valve, at the reference viscosity")
+    settling_time: float = quantity("s", "time constant of free gas rising out of the reserve oil")
+    initial_saturation: float = quantity("-", "dissolved gas at the start relative to saturation at the charge "
+                                              "pressure")
+
+    def __post_init__(self) -> None:
+        _check_switch("enabled", self.enabled)
+        super().__post_init__()
+
+
 @dataclass(frozen=True)
 class Damper:
     """The twin-tube damper with its topmount."""
@@ -293,6 +376,8 @@ class Damper:
     friction: Friction
     fluid: Fluid
     valves: Valves
+    thermal: Thermal
+    gas: GasRelease
 
 
 # --------------------------------------------------------------------------- rig
@@ -364,6 +449,8 @@ class Test(Section):
     band_low: float = quantity("Hz", "lower edge of the random drive band")
     band_high: float = quantity("Hz", "upper edge of the random drive band")
     drive_rms: float = quantity("m", "rms of the random displacement drive")
+    initial_temperature: float = quantity("K", "oil and body temperature at the start (thermal model)")
+    ambient_temperature: float = quantity("K", "air temperature around the damper (thermal model)")
     seed: int = field(default=0, metadata={"doc": "seed of the random drive"})
 
     def __post_init__(self) -> None:

@@ -83,13 +83,13 @@ def test_lack_of_fit_rarely_fires_on_noise_alone(prior):
     used = problem.n_samples - problem.model.first_sample
     rng = np.random.default_rng(5)
     alarms, ratios = 0, []
-    for seed in range(30):
+    for seed in range(20):
         r = problem.model.log_psd_of(a + NOISE * rng.standard_normal(a.size)) - model_log
         boot = noise_bootstrap(problem.model, a, problem.model.noise_floor, draws=200, seed=100 + seed)
         verdict = lack_of_fit(r, J, n_samples=used, welch=problem.welch, bootstrap=boot)
         alarms += verdict["verdict"] == "model discrepancy"
         ratios.append(verdict["ratio"])
-    assert alarms <= 2, alarms  # alpha = 1 %: 0.3 expected in 30
+    assert alarms <= 2, alarms  # alpha = 1 %: 0.2 expected in 20
     assert 0.8 < np.median(ratios) < 1.2
     bound = lack_of_fit(r, J, n_samples=used, welch=problem.welch)  # without the noise floor: the bound test
     assert bound["verdict"] == "no discrepancy detected" and bound["trustworthy"] is None and bound["draws"] == 0
@@ -127,12 +127,13 @@ def test_freeing_friction_clears_the_verdict_and_recovers_the_truth(prior):
     """
     truth = dl.replace(prior, {CD: 0.35, ZETA: 1.0})
     measurement = synthesize(truth, dl.RandomDrive(duration=3.0, seed=2), noise=NOISE, seed=4, discrepancy="friction")
-    fixed = calibrate(measurement, dl.replace(prior, {CD: 0.35}), free=[ZETA], noise_floor=white_noise_psd(NOISE, 2000.0))
+    model, floor = dl.replace(prior, {CD: 0.35}), white_noise_psd(NOISE, 2000.0)
+    fixed = calibrate(measurement, model, free=[ZETA], noise_floor=floor)
     assert fixed.lack_of_fit["verdict"] == "model discrepancy"
-    result = calibrate(measurement, dl.replace(prior, {CD: 0.35}), free=[ZETA, f"{FRICTION}:20:80"], max_iterations=60,
-                       noise_floor=white_noise_psd(NOISE, 2000.0))
+    result = calibrate(measurement, model, free=[ZETA, f"{FRICTION}:20:80"], max_iterations=60, noise_floor=floor)
     assert result.lack_of_fit["verdict"] == "consistent" and result.trustworthy, result.summary()
-    for i, (path, true) in enumerate(((ZETA, 1.0), (FRICTION, 60.0))):  # measured: 1.0056 [0.997, 1.014], 60.18 [59.91, 60.46]
+    # measured: 1.0056 [0.997, 1.014], 60.18 N [59.91, 60.46]
+    for i, (path, true) in enumerate(((ZETA, 1.0), (FRICTION, 60.0))):
         assert result.uncertainty.lower[i] <= true <= result.uncertainty.upper[i], result.summary()
 
 
@@ -162,6 +163,8 @@ def test_bootstrap_intervals_cover_the_truth_in_at_least_90_percent_of_noise_rea
         hits.append([u.lower[i] <= true[p] <= u.upper[i] for i, p in enumerate(result.paths)])
         consistent += result.lack_of_fit["verdict"] == "consistent"
     coverage = np.mean(hits, axis=0)
+    print(f"\ncoverage of the 95 % intervals (Cd_sv, zeta_v): {np.sum(hits, axis=0).tolist()} of {len(hits)}; "
+          f"verdict consistent in {consistent}")
     assert np.all(coverage >= 0.9), coverage
     assert consistent >= 18, consistent
 

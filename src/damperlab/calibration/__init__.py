@@ -2,8 +2,9 @@
 
 The pipeline: :class:`CalibrationProblem` (measurement replayed through the model, eq. 19
 residual over a band, free parameters with bounds and transforms) → an optimiser
-(:mod:`~damperlab.calibration.optimisers`: ``lm``, ``gd``, ``nm`` or ``compare``) →
-:mod:`~damperlab.calibration.uncertainty` at the optimum → :class:`CalibrationResult`
+(:mod:`~damperlab.calibration.optimisers`: ``lm``, ``trf``, ``gd``, ``nm`` or ``compare``) →
+:mod:`~damperlab.calibration.uncertainty` and the lack-of-fit test
+(:mod:`~damperlab.calibration.lackoffit`) at the optimum → :class:`CalibrationResult`
 (calibrated TOML, ``calibration.json``, signals; reloadable). One call does it all::
 
     from damperlab.calibration import calibrate
@@ -15,11 +16,13 @@ residual over a band, free parameters with bounds and transforms) → an optimis
 from .calibrate import calibrate
 from .evaluation import Evaluator, ModelPool
 from .free import TABLE3, FreeParameter, free_parameters
+from .lackoffit import effective_segments, lack_of_fit, noise_bootstrap
 from .optimisers import METHODS, MethodRun, compare, comparison_table, run_method, start_points
 from .problem import CalibrationProblem, pearson
 from .result import CalibrationResult
 from .uncertainty import Uncertainty, parameter_uncertainty
 
 __all__ = ["METHODS", "TABLE3", "CalibrationProblem", "CalibrationResult", "Evaluator", "FreeParameter", "MethodRun",
-           "ModelPool", "Uncertainty", "calibrate", "compare", "comparison_table", "free_parameters",
-           "parameter_uncertainty", "pearson", "run_method", "start_points"]
+           "ModelPool", "Uncertainty", "calibrate", "compare", "comparison_table", "effective_segments",
+           "free_parameters", "lack_of_fit", "noise_bootstrap", "parameter_uncertainty", "pearson", "run_method",
+           "start_points"]

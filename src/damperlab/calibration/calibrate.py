@@ -12,7 +12,7 @@ from .._progress import calibration_progress
 from ..errors import InputError, SimulationError
 from ..measurement import Measurement, read_measurement
 from ..parameters import Parameters
-from .evaluation import Evaluator, ModelPool
+from .evaluation import Evaluator, ModelPool, central_jacobian
 from .optimisers import METHODS, MethodRun, compare, run_method, start_points
 from .problem import CalibrationProblem, pearson
 from .result import CalibrationResult
@@ -28,7 +28,7 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
               ftol: float = 1e-3, gtol: float = 1e-8, fd_step: float = 1e-4, substeps: int | None = None,
               newton_tol: float = 1e-7, level: float = 0.95, covariance: str = "auto",
               min_effect: float = MIN_EFFECT, noise_floor: float = 0.0, bootstrap_draws: int = BOOTSTRAP_DRAWS,
-              progress=None) -> CalibrationResult:
+              uncertainty_step: float = 1e-2, progress=None) -> CalibrationResult:
     """Adjust free parameters so that the model's rod-acceleration PSD matches the measured one.
 
     The measured displacement is replayed through the model; the residual is eq. 19, log10 of
@@ -88,6 +88,14 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
         the noise level of the lack-of-fit test and of the bootstrap intervals.
     bootstrap_draws : int
         Noise records of the bootstrap (each one Welch PSD, no model run).
+    uncertainty_step : float
+        Half-width of the central differences of the Jacobian used for the intervals and the
+        lack-of-fit test, in unit coordinates (2n model runs at the estimate); where it and
+        the optimiser's forward Jacobian differ by more than 10 %, the parameter is noted
+        (``fit["jacobian_check"]``). Wide on purpose: an optimiser can stop on a small kink of
+        the response, where a narrow step sees the kink, not the slope (measured on a 3 s
+        record: the c_TM column 48 at step 1e-4, 4.9 at 1e-3, 0.50 at 1e-2 and 0.34 at a
+        smooth point nearby; a 1e-4 column there makes the interval ten times too narrow).
     progress : bool or callable, optional
         True: a bar on stderr; a callable: ``progress(method, evaluations, best_cost)`` after
         each model run or batch (see :mod:`damperlab._progress`).
@@ -109,10 +117,11 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
 
     Notes
     -----
-    The Jacobian (also used for the intervals) is by forward differences, one model run per
-    free parameter, run in parallel (:mod:`damperlab.calibration.evaluation`). After the
-    optimiser, two more runs give the time series at the start and at the estimate; for
-    ``nm`` (which uses no Jacobian) n + 1 more runs give the Jacobian at the estimate.
+    The optimisers' Jacobian is by forward differences, one model run per free parameter, run
+    in parallel (:mod:`damperlab.calibration.evaluation`). After the optimiser, 2n runs give
+    the central-difference Jacobian of the intervals and the lack-of-fit test (``nm``, which
+    uses no Jacobian, first needs n + 1 more for the forward one it is checked against), and
+    two more the time series at the start and at the estimate.
     """
     if method not in (*METHODS, "compare"):
         raise InputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)} or compare")
@@ -122,6 +131,8 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
         raise InputError(f"confidence level must lie in (0, 1), got {level!r}")
     if covariance == "bootstrap" and not noise_floor:
         raise InputError("covariance 'bootstrap' needs the sensor's noise floor (noise_floor, --noise-rms)")
+    if not 0 < uncertainty_step <= 0.1:
+        raise InputError(f"uncertainty_step must lie in (0, 0.1] (unit coordinates), got {uncertainty_step!r}")
     if isinstance(bootstrap_draws, bool) or not isinstance(bootstrap_draws, (int, np.integer)) or bootstrap_draws < 20:
         raise InputError(f"bootstrap_draws must be an integer >= 20, got {bootstrap_draws!r}")
     if not isinstance(measurement, Measurement):
@@ -138,9 +149,10 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
         runs = compare(problem, pool, starts, **options) if method == "compare" else \
             [run_method(problem, pool, method, starts, **options)]
         best = min(runs, key=lambda run: run.cost)
-        jacobian = best.jacobian
-        if jacobian is None:
-            jacobian = Evaluator(problem, pool, fd_step=fd_step).jacobian(best.u)
+        forward = best.jacobian
+        if forward is None:
+            forward = Evaluator(problem, pool, fd_step=fd_step).jacobian(best.u)
+        jacobian = central_jacobian(problem, pool, best.u, uncertainty_step)
         outcomes = pool.map([problem.updates(starts[0]), problem.updates(best.u)], full=True)
     close_progress()
     for label, (output, error) in zip(("start", "estimate"), outcomes):
@@ -158,6 +170,13 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
                                         covariance=covariance, min_effect=min_effect, bootstrap=bootstrap,
                                         bin_correlation=correlation)
     verdict = lack_of_fit(residual, jacobian, n_samples=used, welch=problem.welch, bootstrap=bootstrap)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        disagreement = np.linalg.norm(forward - jacobian, axis=0) / np.linalg.norm(jacobian, axis=0)
+    reasons = tuple(notes + ((f"forward (step {fd_step:g}) and central (step {uncertainty_step:g}) differences "
+                              f"disagree by {d:.0%}: the spectrum is not smooth in this parameter at that scale",)
+                             if d > 0.1 else ())
+                    for notes, d in zip(uncertainty.reasons, disagreement))
+    uncertainty = dataclasses.replace(uncertainty, reasons=reasons)
     calibrated = problem.parameters_at(best.u, source=f"calibrated ({best.method}) to "
                                                       f"{measurement.metadata.get('source', 'a measurement')}")
     calibrated = dataclasses.replace(calibrated, name=f"{problem.parameters.name}-calibrated")
@@ -165,7 +184,9 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
     fit = {"cost_start": float(start_residual @ start_residual), "cost": float(residual @ residual),
            "rms_residual": float(np.sqrt(np.mean(residual ** 2))),
            "pearson_start": pearson(problem.measured_log_psd, start_log),
-           "pearson": pearson(problem.measured_log_psd, final_log)}
+           "pearson": pearson(problem.measured_log_psd, final_log),
+           "jacobian_check": {"forward_step": fd_step, "central_step": uncertainty_step,
+                              "relative_difference": dict(zip(problem.paths, disagreement.tolist()))}}
     n = problem.n_samples
     return CalibrationResult(
         problem=problem.describe(), free=problem.free, method=best.method, start=problem.values(starts[0]),

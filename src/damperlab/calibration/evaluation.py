@@ -228,4 +228,33 @@ class Evaluator:
         return self._jacobians[key]
 
 
-__all__ = ["Evaluation", "Evaluator", "ModelPool", "available_workers"]
+def central_jacobian(problem: CalibrationProblem, pool: ModelPool, u, step: float = 1e-2) -> np.ndarray:
+    """∂ε/∂u by central differences of half-width ``step`` (one-sided within the bounds), 2n runs in parallel.
+
+    Used for the uncertainty at the estimate: a wider, centred step is less sensitive than the
+    optimiser's forward step to small non-smooth wiggles of the model's response.
+
+    Raises
+    ------
+    SimulationError
+        If a model run fails.
+    """
+    u = np.asarray(u, dtype=float)
+    lows = np.maximum(u - step, 0.0)
+    highs = np.minimum(u + step, 1.0)
+    points = []
+    for j in range(len(u)):
+        for end in (lows[j], highs[j]):
+            point = u.copy()
+            point[j] = end
+            points.append(point)
+    outcomes = pool.map([problem.updates(p) for p in points])
+    for point, (spectrum, error) in zip(points, outcomes):
+        if spectrum is None:
+            raise SimulationError(f"finite-difference run at {problem.updates(point)} failed: {error}")
+    columns = [(problem.residual_of(outcomes[2 * j + 1][0]) - problem.residual_of(outcomes[2 * j][0]))
+               / (highs[j] - lows[j]) for j in range(len(u))]
+    return np.column_stack(columns)
+
+
+__all__ = ["Evaluation", "Evaluator", "ModelPool", "available_workers", "central_jacobian"]

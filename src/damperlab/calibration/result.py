@@ -219,7 +219,8 @@ class CalibrationResult:
 
         uncertainty = Uncertainty(
             tuple(f.path for f in free), column("estimate"), column("standard_error_transformed"), column("lower"),
-            column("upper"), unc["level"], unc["covariance"], float("nan") if unc["sigma"] is None else unc["sigma"], unc["dof"],
+            column("upper"), unc["level"], unc["covariance"],
+            float("nan") if unc["sigma"] is None else unc["sigma"], unc["dof"],
             np.array([[np.nan if v is None else v for v in row] for row in unc["correlation"]], dtype=float),
             np.array([np.inf if v is None else v for v in unc["singular_values"]], dtype=float),
             column("whole_range_effect"), np.array([e["identifiable"] for e in entries]),

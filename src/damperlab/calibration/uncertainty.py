@@ -54,7 +54,8 @@ from .free import FreeParameter
 COVARIANCES = ("auto", "bootstrap", "robust", "hc3", "classical")
 INTERVAL_METHODS = {
     "bootstrap": "linearised parametric bootstrap of the sensor noise (normal quantile), clipped to the bounds",
-    "robust": "sandwich with per-bin variances (HC3) and the Welch bins' correlation (t quantile), clipped to the bounds",
+    "robust": "sandwich with per-bin variances (HC3) and the Welch bins' correlation (t quantile), "
+              "clipped to the bounds",
     "hc3": "HC3 sandwich, bins independent (t quantile), clipped to the bounds",
     "classical": "sigma^2 (J'J)^-1, one variance for all bins (t quantile), clipped to the bounds",
 }

@@ -35,7 +35,8 @@ def _steps(out):
         ("virtual rig: a synthetic measurement at hidden 'true' Table 3 values, with sensor noise",
          ["synthesize", "--out", str(measurement), "--noise-rms", "0.01", "--seed", "1",
           *[a for path, value in truth.items() for a in ("--truth", f"{path}={value}")]]),
-        ("calibration from the paper's Table 3 values: Levenberg-Marquardt vs gradient descent vs Nelder-Mead "
+        ("calibration from the paper's Table 3 values: Levenberg-Marquardt vs trust-region reflective vs "
+         "gradient descent vs Nelder-Mead "
          "(the virtual accelerometer's noise floor, 0.01 m/s^2 rms, as from its datasheet)",
          ["calibrate", "--measurement", str(measurement), "--method", "compare", "--max-iterations", "15",
           "--noise-rms", "0.01", "--out", str(out / "calibration")]),

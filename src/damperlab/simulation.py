@@ -9,7 +9,7 @@ from importlib.metadata import PackageNotFoundError, version
 
 import numpy as np
 
-from .drives import Drive, RandomDrive
+from .drives import Drive, RandomDrive, SineDrive
 from ._progress import progress_callback
 from .errors import AccuracyWarning, InputError, SimulationError
 from .condition import SIGNALS as CONDITION_SIGNALS
@@ -63,7 +63,8 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
         Integrator: ``"sdirk3"`` (default; three stages, L-stable) or ``"sdirk2"`` (two stages,
         A-stable, 1.2–1.5× faster, about four times the error; see ``benchmarks/simulate.py``).
     accuracy_estimate : bool
-        Estimate the solver's rod-acceleration PSD error (default): the first two seconds of
+        Estimate the solver's rod-acceleration PSD error (default; broadband drives, not
+        :class:`~damperlab.drives.SineDrive`): the first two seconds of
         the window, and up to three of its hardest one-second chunks (most model evaluations),
         are integrated again with twice the substeps and a tenth of the Newton tolerance from
         the same states; the log-PSD differences (0–500 Hz) times 1.5 (the measured effective
@@ -148,8 +149,13 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
         j, i = np.argwhere(bad)[0]
         raise SimulationError(f"signal {SIGNAL_NAMES[j]} is not finite at t = {i / rate:.5f} s", time=i / rate)
     elapsed = _time.perf_counter() - loop_start
-    accuracy = (_estimate_accuracy(starts, evaluations, grid, rate, signals, substeps, newton_tol, method)
-                if accuracy_estimate else {})
+    if not accuracy_estimate:
+        accuracy = {}
+    elif isinstance(drive, SineDrive):  # a sine's PSD above its harmonics is round-off: the dB measure means nothing
+        accuracy = {"psd_error_estimate_dB": float("nan"),
+                    "accuracy_note": "not estimated: the PSD error measure applies to broadband drives"}
+    else:
+        accuracy = _estimate_accuracy(starts, evaluations, grid, rate, signals, substeps, newton_tol, method)
     channels = {name: signals[i].copy() for i, name in enumerate(SIGNAL_NAMES)}
     units = dict(SIGNALS)
     if slow:

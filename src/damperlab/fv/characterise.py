@@ -87,7 +87,8 @@ def fv_from_model(parameters: Parameters | None = None, programme: FVProgramme |
         rate = result.sample_rate
         reversals = find_reversals(x, v)
         period = rate / programme.frequencies[i]
-        temperature = np.full(len(x), params.damper.fluid.temperature)
+        temperature = (result["oil_temperature"] if "oil_temperature" in result.units
+                       else np.full(len(x), params.damper.fluid.temperature))
         cycles = [analyse_cycle(x, v, force, k * period, (k + 1) * period, reversals, rate, PHASE_POINTS,
                                 temperature, period=period) for k in range(programme.cycles)]
         points.append({"source": f"model, {drive.frequency:.4g} Hz x {drive.amplitude * 1e3:.4g} mm",
@@ -96,7 +97,9 @@ def fv_from_model(parameters: Parameters | None = None, programme: FVProgramme |
             progress(i + 1, programme.n_points)
     attrs = {"velocity_method": "the model's stroke velocity (a state of the simulation)",
              "cycle_segmentation": "the drive's periods from the start of the analysed window",
-             "definitions": DEFINITIONS, "temperature_note": "the model is isothermal at damper.fluid.temperature",
+             "definitions": DEFINITIONS, "temperature_note": ("the oil temperature of the thermal model (each point starts at "
+                                  "test.initial_temperature)" if params.damper.thermal.enabled else
+                                  "the model is isothermal at damper.fluid.temperature"),
              "static_gas_force": sign_from_rebound_positive(convention) * static_gas_force(params),
              "static_gas_force_note": "force on the rod at rest [N] (the gas force proper); gas_force per point is "
                                       "the reversal mean, which adds the gas spring's stroke dependence",

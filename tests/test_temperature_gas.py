@@ -1,0 +1,173 @@
+"""Temperature and gas release (issue 11): switches, conservation, laws, fade, the paper's aeration finding."""
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+import damperlab as dl
+from damperlab.condition import DamperCondition, advance, initial_condition, oil_mass
+from damperlab.model import SIGNAL_NAMES
+from damperlab.physics.oil import oil_density, restriction_flow_factor, saturation_mass_ratio, walther_viscosity
+from damperlab.programmes import fade, final_condition, warm_up, warm_up_drive, with_physics
+
+P = dl.default_parameters()
+ON = with_physics(P)
+
+
+def test_switches_off_reproduce_the_model_before_temperature_and_gas():
+    """tests/data/reference/switches_off_1s.npz was written by the model before this physics existed."""
+    from pathlib import Path
+    ref = np.load(Path(__file__).parent / "data" / "reference" / "switches_off_1s.npz")
+    result = dl.simulate(dl.replace(P, {"test.duration": 1.0}), accuracy_estimate=False)
+    for name in ref.files:
+        np.testing.assert_allclose(result[name], ref[name], rtol=1e-12, atol=1e-12 * np.max(np.abs(ref[name])))
+    assert "oil_temperature" not in result.units
+
+
+def test_viscosity_law_datasheet_points_and_a_third_published_point():
+    th = P.damper.thermal
+    nu = walther_viscosity([th.viscosity_temperature_low, th.viscosity_temperature_high], th.viscosity_temperature_low,
+                           th.viscosity_low, th.viscosity_temperature_high, th.viscosity_high)
+    assert nu == pytest.approx([th.viscosity_low, th.viscosity_high], rel=1e-12)
+    # Stachowiak & Batchelor Table 2.3, the same spindle oil at 60 degC: 6.3 mPa s
+    rho60 = oil_density(333.15, P.damper.fluid.reference_density, P.damper.fluid.temperature, th.thermal_expansion)
+    nu60 = walther_viscosity(333.15, th.viscosity_temperature_low, th.viscosity_low, th.viscosity_temperature_high,
+                             th.viscosity_high)
+    assert nu60 == pytest.approx(6.3e-3 / rho60, rel=0.05)
+
+
+def test_henry_and_flow_factor_by_hand():
+    c = saturation_mass_ratio(5e5, 0.08, 850.0, 0.028, 8.31)
+    assert c == pytest.approx(0.08 * 5e5 * 0.028 / (8.31 * 273.15 * 850.0), rel=1e-12)
+    assert 4e-4 < c < 8e-4  # docs/model.md: ~5e-4 kg/kg at 5 bar
+    assert restriction_flow_factor(0.3, 1.0, 1.0) == pytest.approx(1.0)
+    assert restriction_flow_factor(1.0, 0.5, 1.0) == pytest.approx(2.0)  # laminar: flow ~ 1/mu
+    assert restriction_flow_factor(0.0, 0.5, 0.81) == pytest.approx(1 / 0.9)  # orifice: flow ~ 1/sqrt(rho)
+
+
+def _constant_signals(pressure, n=2000):
+    sig = np.zeros((len(SIGNAL_NAMES), n))
+    for name, share in (("rebound_mass", 0.2), ("compression_mass", 0.3), ("reserve_mass", 0.5)):
+        sig[SIGNAL_NAMES.index(name)] = share
+    for name in ("rebound_pressure", "compression_pressure", "reserve_pressure"):
+        sig[SIGNAL_NAMES.index(name)] = pressure
+    return sig
+
+
+def test_free_gas_reabsorbs_and_releases_with_the_stated_time_constants():
+    gas = dl.replace(P, {"damper.gas.enabled": True, "damper.gas.entrainment": 0.0,
+                         "damper.gas.settling_time": 1e6, "damper.gas.absorption_time": 5.0,
+                         "damper.gas.release_time": 0.5})
+    oil = oil_mass(gas)
+    fl = gas.damper.fluid
+    c_sat = saturation_mass_ratio(8e5, gas.damper.gas.bunsen_coefficient, fl.reference_density, fl.gas_molar_mass,
+                                  fl.gas_constant)
+    # above saturation: the working chambers (half the oil) re-absorb their bubbles with absorption_time
+    start = DamperCondition(309.0, free_gas=1e-6, dissolved_gas=0.0, charge_gas=1e-3)
+    cond = start
+    for _ in range(3):
+        cond = advance(cond, gas, _constant_signals(8e5), 2000.0)
+    expected = 0.5 * c_sat * oil * (1 - math.exp(-3.0 / 5.0))  # demand of the chambers (shares 0.2 + 0.3)
+    assert start.free_gas - cond.free_gas == pytest.approx(min(expected, start.free_gas), rel=1e-9)
+    assert cond.total_gas == pytest.approx(start.total_gas, rel=1e-12)
+    # below saturation: a supersaturated oil releases toward the Henry equilibrium with release_time
+    c_low = saturation_mass_ratio(2e5, gas.damper.gas.bunsen_coefficient, fl.reference_density, fl.gas_molar_mass,
+                                  fl.gas_constant)
+    start = DamperCondition(309.0, free_gas=0.0, dissolved_gas=c_sat * oil, charge_gas=1e-3)
+    cond = advance(start, gas, _constant_signals(2e5), 2000.0)
+    released = (c_sat - c_low) * oil * (1 - math.exp(-1.0 / 0.5))
+    settled = released * 0.5 * -math.expm1(-1.0 / 1e6)  # the reserve's half of the bubbles rises out
+    assert cond.free_gas == pytest.approx(released - settled, rel=1e-9)
+    assert cond.total_gas == pytest.approx(start.total_gas, rel=1e-12)
+
+
+@pytest.fixture(scope="module")
+def warm():
+    return warm_up(ON, warm_up_drive(duration=30.0))
+
+
+def test_energy_and_nitrogen_balance_over_a_warm_up(warm):
+    start, end = warm.attrs["initial_condition"], warm.attrs["final_condition"]
+    th = ON.damper.thermal
+    capacity = oil_mass(ON) * th.oil_heat_capacity + ON.damper.geometry.tube_mass * th.body_heat_capacity
+    power = warm["dissipated_power"]
+    dissipated = np.trapezoid(power, dx=1 / warm.sample_rate) if hasattr(np, "trapezoid") else np.trapz(
+        power, dx=1 / warm.sample_rate)
+    temperature = warm["oil_temperature"]
+    lost = np.sum(th.heat_transfer_coefficient * th.outer_area * (temperature - ON.test.ambient_temperature)) \
+        / warm.sample_rate
+    stored = capacity * (end["temperature"] - start["temperature"])
+    assert dissipated > 1e3 and end["temperature"] > start["temperature"] + 1.0
+    assert stored + lost == pytest.approx(dissipated, rel=0.01)
+    total = lambda c: c["charge_gas"] + c["free_gas"] + c["dissolved_gas"]  # noqa: E731
+    assert total(end) == pytest.approx(total(start), rel=1e-9)
+    assert end["free_gas"] > 10 * start["free_gas"]  # agitation aerates the oil
+
+
+def test_oil_mass_is_still_conserved_with_physics_on(warm):
+    r = dl.simulate(ON, condition=final_condition(warm), accuracy_estimate=False)
+    oil = (r["rebound_mass"] + r["compression_mass"] + r["reserve_mass"]) / (1 + r["free_gas_ratio"])
+    assert np.max(np.abs(oil / oil_mass(ON) - 1)) < 1e-9
+
+
+def test_warm_up_steps_do_not_change_heat_or_gas():
+    """programmes.WARM_UP_SUBSTEPS = 2 (400 Hz steps) against 10 kHz steps over 10 s of the warm-up sine."""
+    drive = warm_up_drive(duration=10.0)
+    coarse = warm_up(ON, drive).attrs["final_condition"]
+    fine = dl.simulate(ON, drive, output_rate=200.0, substeps=50, settle_time=0.0,
+                       accuracy_estimate=False).attrs["final_condition"]
+    for key in ("temperature", "free_gas", "heat_dissipated"):
+        assert coarse[key] == pytest.approx(fine[key], rel=1e-3)
+
+
+@pytest.mark.slow
+def test_fade_of_the_default_valves():
+    """docs/model.md: rebound peak force at 0.5 m/s falls 0.65 %/K (inside Dixon's 0.2-2 %/K)."""
+    out = fade(temperatures=(293.15, 373.15), programme="quick")
+    assert -0.02 < out["rebound_per_K"] < -0.002
+    assert out["rebound"][0] > out["rebound"][1]
+    assert out["compression_per_K"] < 0  # smaller: the hotter gas charge pushes harder in compression
+
+
+@pytest.fixture(scope="module")
+def warm_up_test():
+    from damperlab.programmes import warm_up_then_test
+    return warm_up_then_test(P)
+
+
+@pytest.mark.slow
+def test_paper_aeration_finding_after_a_warm_up(warm_up_test):
+    """docs/model.md "The paper's aeration finding": 10 min at 0.25 m/s, then the paper's random test.
+
+    Measured: 36 -> 77 degC, free gas 0.003 -> 12.6 mg; rod acceleration rms 50-150 Hz +91 %,
+    150-300 Hz +133 %, 300-500 Hz -32 %, 0-30 Hz -11 %, 0-500 Hz -9 %.
+    """
+    w = warm_up_test
+    start, end = w.warm.attrs["initial_condition"], w.warm.attrs["final_condition"]
+    assert 70.0 < end["temperature"] - 273.15 < 85.0
+    assert end["free_gas"] > 1000 * start["free_gas"]
+    change = dict(zip(w.bands, w.ratio - 1.0))
+    assert 0.6 < change[(50.0, 150.0)] < 1.3  # the paper: about +40 % "if aeration occurs"
+    assert 1.0 < change[(150.0, 300.0)] < 1.7
+    assert -0.5 < change[(300.0, 500.0)] < -0.15
+    assert -0.2 < change[(0.0, 30.0)] < 0.0
+
+
+def test_free_gas_raises_50_to_300_hz_and_lowers_300_to_500_hz():
+    """docs/model.md: the free gas a warm-up leaves (3.8e-5 kg/kg, against the paper's 1e-8, both at 36 degC)
+    softens the chambers; measured rms change 0-30 Hz -10 %, 50-150 Hz +119 %, 150-300 Hz +307 %, 300-500 Hz -54 %."""
+    from damperlab.modes import rest_modes
+    from damperlab.spectra import band_rms, welch_psd
+    bands = [(0.0, 30.0), (50.0, 150.0), (150.0, 300.0), (300.0, 500.0)]
+    rms = []
+    for zeta in (1e-8, 3.8e-5):
+        r = dl.simulate(dl.replace(P, {"damper.fluid.gas_oil_mass_ratio": zeta}), accuracy_estimate=False)
+        f, psd = welch_psd(r["rod_acceleration"], r.sample_rate)
+        rms.append(band_rms(f, psd, bands))
+    ratio = rms[1] / rms[0]
+    assert ratio[1] > 1.5 and ratio[2] > 2.5 and ratio[3] < 0.7 and 0.8 < ratio[0] < 1.0
+    # the rod-on-chamber-oil mode: 557 Hz with the paper's gas, overdamped (no oscillation above 100 Hz) with more
+    assert [round(m.frequency) for m in rest_modes(P) if m.frequency > 100] == [557]
+    assert not [m for m in rest_modes(dl.replace(P, {"damper.fluid.gas_oil_mass_ratio": 3.8e-5})) if m.frequency > 100]

@@ -123,30 +123,29 @@ def simulate_section(folders: Sequence[OutputFolder], story: Story) -> Section:
         section.parts.append(Part("Tracking of the drive", [Table.of(
             "Tester tracking: largest gain excess above 1 (command → actuator)",
             ["folder", "frequencies", "range", "largest overshoot [%]", "at [Hz]"], tracking_rows, digits=3)]))
-    figures = []
-    if len(folders) > 1:
-        figures += _overlays(folders)
-        own = [p for f in folders for p in pictures(f, skip=("psd", "tracking"))]
-    else:
-        own = pictures(folders[0])
+    figures, replaced = _overlays(folders) if len(folders) > 1 else ([], ())
+    own = [p for f in folders for p in pictures(f, skip=replaced)]  # each run's own, unless overlaid
     section.parts.append(Part("Figures", [Figures(figures + own)]))
     return section
 
 
-def _overlays(folders: Sequence[OutputFolder]) -> list[Picture]:
-    """PSD and tracking of several runs in one figure each (from result.nc and tracking.json)."""
+def _overlays(folders: Sequence[OutputFolder]) -> tuple[list[Picture], tuple[str, ...]]:
+    """PSD and tracking of several runs in one figure each (from result.nc and tracking.json), and
+    the stems of the runs' own figures they replace."""
     from ..plotting.simulation import plot_tracking, psd_figure
 
-    out = []
+    out, replaced = [], []
     results = {f.label: r for f in folders if (r := _load_result(f)) is not None}
     if len(results) > 1:
         fig = psd_figure(results, log_frequency=True, f_max=500.0,
                          title="Rod acceleration PSD of the runs, overlaid (Welch, Hamming 512, 50 % overlap)")
         out.append(from_figure(fig, "Rod acceleration PSD of " + ", ".join(results) + " (rendered for this report)"))
+        replaced.append("psd")
     tracks = {f.label: f.extra["tracking.json"] for f in folders if isinstance(f.extra.get("tracking.json"), dict)}
     if len(tracks) > 1:
         out.append(from_figure(plot_tracking(tracks), "Tracking of " + ", ".join(tracks) + " (rendered for this report)"))
-    return out
+        replaced.append("tracking")
+    return out, tuple(replaced)
 
 
 FV_COLUMNS = (("rebound_velocity", "rebound velocity [m/s]"), ("rebound_force", "rebound force [N]"),

@@ -77,27 +77,42 @@ def main() -> None:
     p = dl.default_parameters()
     drive = dl.RandomDrive.from_test(p.test)
     dl.simulate(p, dl.RandomDrive(duration=0.05, seed=0), settle_time=0.0)  # load compiled code
-    times, result = [], None
-    for _ in range(args.runs):
-        t = time.perf_counter()
-        result = dl.simulate(p, drive)
-        times.append(time.perf_counter() - t)
-    median = statistics.median(times)
+    def timed(params, **options):
+        out, runs = None, []
+        for _ in range(args.runs):
+            t = time.perf_counter()
+            out = dl.simulate(params, drive, **options)
+            runs.append(time.perf_counter() - t)
+        return statistics.median(runs), runs, out
+
+    median, times, result = timed(p, accuracy_estimate=False)
+    with_estimate, _, estimated = timed(p)
+    print(f"accuracy estimate (default, simulate(accuracy_estimate=True)): median {with_estimate:.3f} s per run "
+          f"({with_estimate / median:.2f}x the run alone), estimate {estimated.attrs['psd_error_estimate_dB']:.4f} dB")
+    from damperlab.programmes import warm_up, with_physics
+    for label, params in (("thermal on", with_physics(p, gas=False)), ("gas release on", with_physics(p, thermal=False)),
+                          ("thermal + gas on", with_physics(p))):
+        t_on, _, _ = timed(params, accuracy_estimate=False)
+        print(f"physics {label}: median {t_on:.3f} s per run ({t_on / median:.2f}x all off)")
+    t = time.perf_counter()
+    warm = warm_up(with_physics(p))
+    print(f"10-minute warm-up (0.25 m/s sine, thermal + gas, 200 Hz output, 400 Hz steps): "
+          f"{time.perf_counter() - t:.2f} s, {warm.attrs['final_condition']['temperature'] - 273.15:.1f} degC at the end")
     simulated = p.test.duration + p.test.settle_time
-    print(f"default 10 s random test ({simulated:.1f} s simulated incl. settling, 2 kHz output, "
+    print(f"10 s random test, all physics switches off, no accuracy estimate ({simulated:.1f} s simulated incl. settling, 2 kHz output, "
           f"{result.attrs['substeps']} substeps, newton_tol {result.attrs['newton_tol']}):")
     print(f"  wall time per run: median {median:.3f} s of {args.runs} (min {min(times):.3f}, max {max(times):.3f})")
     print(f"  real-time factor: {p.test.duration / median:.1f}x (window) / {simulated / median:.1f}x (incl. settling)")
 
     t = time.perf_counter()
-    reference = dl.simulate(p, drive, substeps=32, newton_tol=1e-9)
+    reference = dl.simulate(p, drive, substeps=32, newton_tol=1e-9, accuracy_estimate=False)
     print(f"tight reference (SDIRK3, 64 kHz, newton_tol 1e-9): {time.perf_counter() - t:.2f} s")
     err = psd_difference_db(result["rod_acceleration"], reference["rod_acceleration"])
     print(f"  rod-acceleration log-PSD error, max over 0-500 Hz bins: {err:.4f} dB")
     fast_times = []
     for _ in range(args.runs):
         t = time.perf_counter()
-        fast = dl.simulate(p, drive, method="sdirk2")
+        fast = dl.simulate(p, drive, method="sdirk2", accuracy_estimate=False)
         fast_times.append(time.perf_counter() - t)
     fast_median = statistics.median(fast_times)
     print(f"option method='sdirk2' (two stages): median {fast_median:.3f} s, "

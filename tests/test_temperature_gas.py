@@ -141,7 +141,7 @@ def warm_up_test():
 def test_paper_aeration_finding_after_a_warm_up(warm_up_test):
     """docs/model.md "The paper's aeration finding": 10 min at 0.25 m/s, then the paper's random test.
 
-    Measured: 36 -> 77 degC, free gas 0.003 -> 12.6 mg; rod acceleration rms 50-150 Hz +91 %,
+    Measured: 36 -> 77 degC, free gas 0.003 -> 12.7 mg; rod acceleration rms 50-150 Hz +91 %,
     150-300 Hz +133 %, 300-500 Hz -32 %, 0-30 Hz -11 %, 0-500 Hz -9 %.
     """
     w = warm_up_test

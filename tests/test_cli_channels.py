@@ -141,3 +141,8 @@ def test_corrupt_lab_file_exits_2_with_one_line(lab, capsys, tmp_path, fmt):
     err = capsys.readouterr().err
     assert code == 2 and str(path) in err
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+
+
+def test_mapping_options_need_a_drive_file(capsys, tmp_path):
+    code = main(["simulate", "--drive", "random", "--channel", "command_displacement=x", "--out", str(tmp_path / "s")])
+    assert code == 2 and "--channel: only with --drive FILE" in capsys.readouterr().err

@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 from ..drives import RandomDrive, ReplayDrive, SineDrive
+from ..errors import InputError
 from ..simulation import simulate, solver_error
 from ..solver import DEFAULT_METHOD, METHODS
 from ._common import add_output_options, add_parameter_options, output_dir, parameters_from_args, progress_bar, write_json
@@ -36,6 +37,11 @@ def register(sub) -> None:
 
 def drive_from_args(args, params):
     """The drive chosen on the command line."""
+    given = [option for option, name in (("--channel", "channel"), ("--csv-delimiter", "csv_delimiter"),
+                                         ("--csv-decimal", "csv_decimal"), ("--drive-channel", "drive_channel"))
+             if getattr(args, name, None)]
+    if args.drive in ("sine", "random") and given:
+        raise InputError(f"{', '.join(given)}: only with --drive FILE (a measured drive), not --drive {args.drive}")
     if args.drive == "sine":
         return SineDrive(amplitude=args.amplitude, frequency=args.frequency, cycles=args.cycles)
     if args.drive == "random":

@@ -3,10 +3,12 @@ what a tolerance band check needs.
 
 The same sine tests on the tester (same drive, settling, rate and substeps per point) and the
 same cycle analysis (:func:`damperlab.fv.signals.analyse_cycle`), so the peak forces and
-velocities are those of :func:`~damperlab.fv.fv_from_model` (a test holds them equal); what is
-left out is what the check does not need: the solver's built-in accuracy re-run of each point
-(about 40–70 % of the ladder's cost), the loops, energies and the result object. Used by the
-what-if page (``damperlab app``) on every change and by its tolerance Monte Carlo.
+velocities are those of :func:`~damperlab.fv.fv_from_model` (a test holds them equal, bit for
+bit); left out is what the check does not need: the loops, energies, gas forces, the result
+object, and any accuracy re-run of ``simulate``. On the paper's damper with the ``quick``
+programme it took 0.086 s of CPU against 0.100 s for ``fv_from_model`` (median of 5, measured
+on a loaded machine). Used by the what-if page (``damperlab app``) on every change and by its
+tolerance Monte Carlo.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 :class:`Evaluator` holds the baseline (the design the app started from) and turns a parameter
 set into a JSON-ready *view*. The F–v ladder is the ``"quick"`` programme (one analysed cycle
 per point, as the design optimisation uses), run by :func:`damperlab.fv.quick.fv_peaks` (the
-peaks of ``fv_from_model``, without its accuracy re-runs) and cached per damper design: drive changes
+peaks of ``fv_from_model`` without its loops and result object) and cached per damper design: drive changes
 (``test.*`` other than the settling time) do not re-run it. The ladder runs in a worker
 process while this one runs the random test, so on two cores a change costs the longer of the
 two, not their sum.

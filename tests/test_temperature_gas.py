@@ -171,3 +171,21 @@ def test_free_gas_raises_50_to_300_hz_and_lowers_300_to_500_hz():
     # the rod-on-chamber-oil mode: 557 Hz with the paper's gas, overdamped (no oscillation above 100 Hz) with more
     assert [round(m.frequency) for m in rest_modes(P) if m.frequency > 100] == [557]
     assert not [m for m in rest_modes(dl.replace(P, {"damper.fluid.gas_oil_mass_ratio": 3.8e-5})) if m.frequency > 100]
+
+
+def test_oat_with_aeration_as_a_physical_switch():
+    """The switch factor (off at the range's low end, on at its high end) acts above 50 Hz."""
+    from damperlab.executor import make_executor
+    from damperlab.sensitivity import run_oat_study
+    from damperlab.sensitivity.definition import StudyDefinition
+    from damperlab.sensitivity.factors import AERATION_SWITCH, PAPER_FACTORS, Range
+    short = dl.replace(P, {"test.duration": 4.0})
+    definition = StudyDefinition(factors=(AERATION_SWITCH, PAPER_FACTORS[-1]), ranges=(Range("high", 0.7, 1.3),))
+    with make_executor("serial") as executor:
+        study = run_oat_study(definition, short, executor, progress=False)
+    share = study.to_xarray()["band_share"].sel(range="high", factor="aeration_switch")
+    by_band = dict(zip(share["band"].values.tolist(), share.values.tolist()))
+    # measured: 0.055 of the |weights| in 0-30 Hz, 0.14-0.26 in every band above 70 Hz (4 s test)
+    assert by_band["0-30 Hz"] < 0.5 * min(by_band[b] for b in ("70-150 Hz", "150-300 Hz", "300-500 Hz"))
+    assert AERATION_SWITCH.changes({"damper.gas.enabled": False}, 1.3) == {"damper.gas.enabled": True}
+    assert AERATION_SWITCH.changes({"damper.gas.enabled": False}, 0.7) == {"damper.gas.enabled": False}

@@ -1,7 +1,9 @@
 """Factors, level ranges and frequency bands of a sensitivity study, with the paper's defaults.
 
 A factor scales one or more parameters (dotted paths of a :class:`damperlab.Parameters`) by
-a multiplier s of their nominal values; several paths in one factor vary together (e.g. rod
+a multiplier s of their nominal values (a true/false path is a physical switch: off for
+s <= 1, on above, so a one-at-a-time range compares the model without and with it, e.g.
+:data:`AERATION_SWITCH`); several paths in one factor vary together (e.g. rod
 and bore diameter, keeping the rod/bore ratio), each as nominal·s^exponent (so volumes can
 follow diameters as s²). Geometry factors change every derived area and volume, since those
 are computed from the primary dimensions.
@@ -112,7 +114,9 @@ def _scaled(factor: str, path: str, nominal: Mapping[str, Any], scale: float) ->
     if path not in nominal:
         raise InputError(f"factor {factor!r}: {path!r} is not a parameter of the set")
     value = nominal[path]
-    if isinstance(value, bool) or not isinstance(value, (int, float, tuple, list)):
+    if isinstance(value, bool):  # a physical switch: on above the nominal level, off at and below it
+        return scale > 1.0
+    if not isinstance(value, (int, float, tuple, list)):
         raise InputError(f"factor {factor!r}: {path} = {value!r} is not a number to scale")
     if isinstance(value, int):
         raise InputError(f"factor {factor!r}: {path} is an integer setting, not a physical quantity")
@@ -217,6 +221,10 @@ PAPER_FACTORS = (
     Factor("topmount_stiffness", ("damper.topmount.stiffness",), "Topmount stiffness", "external"),
 )
 """The nine factors of the paper's Table 4; geometry takes part in the low range only."""
+
+AERATION_SWITCH = Factor("aeration_switch", ("damper.gas.enabled",), "Aeration (gas release on/off)", "internal")
+"""Aeration as a physical switch (docs/model.md): gas release and entrainment off at a range's
+low end, on at its high end, instead of ±30 % of a tiny free-gas fraction."""
 
 PAPER_RANGES = (Range("low", 0.9, 1.1), Range("high", 0.7, 1.3))
 """Table 4: narrow (low, ±10 %) and broad (high, ±30 %) ranges around the operating point."""

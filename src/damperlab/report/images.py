@@ -20,6 +20,7 @@ MAX_WIDTH = 1000  # [px] figures wider than this are scaled down
 COLOURS = 64  # palette size of the embedded PNGs
 BUDGET = 560_000  # [bytes] of PNG data for all figures of a report (base64 adds a third: ~750 kB)
 MIN_SCALE = 0.55  # figures are never scaled below this fraction of MAX_WIDTH to meet the budget
+WIDE_BOOST = 1.25  # wide figures (a whole row of the page) are kept this much wider than the others
 
 
 @dataclass
@@ -98,16 +99,24 @@ def compress(data: bytes, max_width: int = MAX_WIDTH, colours: int = COLOURS) ->
 def fit_budget(pictures: list[Picture], budget: int = BUDGET) -> int:
     """Compress every picture, scaling all down together until they fit ``budget`` bytes.
 
+    Scaling stops at :data:`MIN_SCALE` of :data:`MAX_WIDTH` (smaller figures are hard to
+    read); if they still exceed the budget there, the palette is halved (down to 16 colours).
     Returns the total size [bytes] of the embedded PNGs.
     """
-    scale = 1.0
-    done: dict[tuple[int, bytes], bytes] = {}  # the same figure given twice is compressed once
+    scale, colours = 1.0, COLOURS
+    done: dict[tuple[int, int, bytes], bytes] = {}  # the same figure given twice is compressed once
     while True:
         width = int(MAX_WIDTH * scale)
         for p in pictures:
-            key = (width, hashlib.sha256(p.source).digest())
-            p.data = done[key] if key in done else done.setdefault(key, compress(p.source, width))
+            w = min(MAX_WIDTH, int(width * WIDE_BOOST)) if p.wide else width  # a wide figure gets a whole row
+            key = (w, colours, hashlib.sha256(p.source).digest())
+            p.data = done[key] if key in done else done.setdefault(key, compress(p.source, w, colours))
         total = sum(len(p.data) for p in pictures)
-        if total <= budget or scale <= MIN_SCALE:
+        if total <= budget:
             return total
-        scale = max(MIN_SCALE, scale * min(0.9, (budget / total) ** 0.8))
+        if scale > MIN_SCALE:
+            scale = max(MIN_SCALE, scale * min(0.9, (budget / total) ** 0.8))
+        elif colours > 16:
+            colours //= 2
+        else:
+            return total

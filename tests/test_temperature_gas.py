@@ -78,8 +78,7 @@ def test_free_gas_reabsorbs_and_releases_with_the_stated_time_constants():
     start = DamperCondition(309.0, free_gas=0.0, dissolved_gas=c_sat * oil, charge_gas=1e-3)
     cond = advance(start, gas, _constant_signals(2e5), 2000.0)
     released = (c_sat - c_low) * oil * (1 - math.exp(-1.0 / 0.5))
-    settled = released * 0.5 * -math.expm1(-1.0 / 1e6)  # the reserve's half of the bubbles rises out
-    assert cond.free_gas == pytest.approx(released - settled, rel=1e-9)
+    assert cond.free_gas == pytest.approx(released, rel=1e-6)  # settling (1e6 s) takes < 5e-7 of the bubbles
     assert cond.total_gas == pytest.approx(start.total_gas, rel=1e-12)
 
 
@@ -141,36 +140,37 @@ def warm_up_test():
 def test_paper_aeration_finding_after_a_warm_up(warm_up_test):
     """docs/model.md "The paper's aeration finding": 10 min at 0.25 m/s, then the paper's random test.
 
-    Measured: 36 -> 77 degC, free gas 0.003 -> 12.7 mg; rod acceleration rms 50-150 Hz +91 %,
-    150-300 Hz +133 %, 300-500 Hz -32 %, 0-30 Hz -11 %, 0-500 Hz -9 %.
+    Measured: 36 -> 76 degC, free gas 0.003 -> 22.4 mg; rod acceleration rms 0-30 Hz -14 %,
+    50-150 Hz +180 %, 150-300 Hz +146 %, 300-500 Hz -52 %, 0-500 Hz -11 %.
     """
     w = warm_up_test
     start, end = w.warm.attrs["initial_condition"], w.warm.attrs["final_condition"]
     assert 70.0 < end["temperature"] - 273.15 < 85.0
     assert end["free_gas"] > 1000 * start["free_gas"]
     change = dict(zip(w.bands, w.ratio - 1.0))
-    assert 0.6 < change[(50.0, 150.0)] < 1.3  # the paper: about +40 % "if aeration occurs"
-    assert 1.0 < change[(150.0, 300.0)] < 1.7
-    assert -0.5 < change[(300.0, 500.0)] < -0.15
-    assert -0.2 < change[(0.0, 30.0)] < 0.0
+    assert 1.3 < change[(50.0, 150.0)] < 2.3  # the paper: about +40 % "if aeration occurs", at 50-150 Hz
+    assert change[(50.0, 150.0)] == max(change.values())
+    assert 1.0 < change[(150.0, 300.0)] < 1.9
+    assert -0.7 < change[(300.0, 500.0)] < -0.35
+    assert -0.25 < change[(0.0, 30.0)] < -0.05
 
 
 def test_free_gas_raises_50_to_300_hz_and_lowers_300_to_500_hz():
-    """docs/model.md: the free gas a warm-up leaves (3.8e-5 kg/kg, against the paper's 1e-8, both at 36 degC)
-    softens the chambers; measured rms change 0-30 Hz -10 %, 50-150 Hz +119 %, 150-300 Hz +307 %, 300-500 Hz -54 %."""
+    """docs/model.md: the free gas a warm-up leaves (6.8e-5 kg/kg, against the paper's 1e-8, both at 36 degC)
+    softens the chambers; measured rms change 0-30 Hz -18 %, 50-150 Hz x5.1, 150-300 Hz x4.5, 300-500 Hz -27 %."""
     from damperlab.modes import rest_modes
     from damperlab.spectra import band_rms, welch_psd
     bands = [(0.0, 30.0), (50.0, 150.0), (150.0, 300.0), (300.0, 500.0)]
     rms = []
-    for zeta in (1e-8, 3.8e-5):
+    for zeta in (1e-8, 6.8e-5):
         r = dl.simulate(dl.replace(P, {"damper.fluid.gas_oil_mass_ratio": zeta}), accuracy_estimate=False)
         f, psd = welch_psd(r["rod_acceleration"], r.sample_rate)
         rms.append(band_rms(f, psd, bands))
     ratio = rms[1] / rms[0]
-    assert ratio[1] > 1.5 and ratio[2] > 2.5 and ratio[3] < 0.7 and 0.8 < ratio[0] < 1.0
+    assert ratio[1] > 3.0 and ratio[2] > 3.0 and ratio[3] < 0.85 and 0.7 < ratio[0] < 0.95
     # the rod-on-chamber-oil mode: 557 Hz with the paper's gas, overdamped (no oscillation above 100 Hz) with more
     assert [round(m.frequency) for m in rest_modes(P) if m.frequency > 100] == [557]
-    assert not [m for m in rest_modes(dl.replace(P, {"damper.fluid.gas_oil_mass_ratio": 3.8e-5})) if m.frequency > 100]
+    assert not [m for m in rest_modes(dl.replace(P, {"damper.fluid.gas_oil_mass_ratio": 6.8e-5})) if m.frequency > 100]
 
 
 def test_oat_with_aeration_as_a_physical_switch():
@@ -189,3 +189,16 @@ def test_oat_with_aeration_as_a_physical_switch():
     assert by_band["0-30 Hz"] < 0.5 * min(by_band[b] for b in ("70-150 Hz", "150-300 Hz", "300-500 Hz"))
     assert AERATION_SWITCH.changes({"damper.gas.enabled": False}, 1.3) == {"damper.gas.enabled": True}
     assert AERATION_SWITCH.changes({"damper.gas.enabled": False}, 0.7) == {"damper.gas.enabled": False}
+
+
+def test_warmup_command(tmp_path, capsys):
+    import json
+    from damperlab.cli import main
+    out = tmp_path / "w"
+    assert main(["warmup", "--duration", "20", "--no-progress", "--set", "test.duration=2", "--out", str(out)]) == 0
+    data = json.loads((out / "warmup.json").read_text())
+    assert data["final_condition"]["temperature"] > data["initial_condition"]["temperature"]
+    assert len(data["change_percent"]) == len(data["bands_Hz"])
+    assert (out / "condition.png").exists() and (out / "psd_before_after.png").exists()
+    assert main(["warmup", "--velocity", "-1", "--out", str(tmp_path / "bad")]) == 2
+    assert "warm-up velocity = -1.0" in capsys.readouterr().err

@@ -33,6 +33,7 @@ from .physics.oil import oil_density, restriction_flow_factor, saturation_mass_r
 SIGNALS = {"oil_temperature": "K", "free_gas_ratio": "1", "dissolved_gas_mass": "kg", "charge_gas_mass": "kg"}
 """Signals of the condition (held over each chunk) that a run with thermal or gas physics adds."""
 
+GAS_SLICES = 10  # the gas inventory advances in this many steps a chunk (0.1 s: 0.18 of a 0.5 s release time)
 _I = {name: i for i, name in enumerate(CONSTANTS)}
 _S = {name: i for i, name in enumerate(SIGNAL_NAMES)}
 
@@ -143,26 +144,34 @@ def advance(condition: DamperCondition, params: Parameters, signals: np.ndarray,
         heat_lost = power * dt - capacity * (temperature - condition.temperature)
     free, dissolved, charge = condition.free_gas, condition.dissolved_gas, condition.charge_gas
     if gas.enabled:
-        oil = oil_mass(params)
         nu_ratio, rho_ratio = _properties(params, condition.temperature)
-        total = signals[_S["rebound_mass"]] + signals[_S["compression_mass"]] + signals[_S["reserve_mass"]]
-        excess = []  # dissolved minus saturation per chamber, mean over the chunk [kg]
-        for mass, pressure in (("rebound_mass", "rebound_pressure"), ("compression_mass", "compression_pressure"),
-                               ("reserve_mass", "reserve_pressure")):
-            share = signals[_S[mass]] / total
-            c_sat = saturation_mass_ratio(signals[_S[pressure]], gas.bunsen_coefficient,
-                                          fl.reference_density * rho_ratio, fl.gas_molar_mass, fl.gas_constant)
-            delta = share * (dissolved - c_sat * oil)
-            excess.append((float(np.mean(np.maximum(delta, 0.0))), float(np.mean(np.minimum(delta, 0.0))),
-                           float(np.mean(share))))
-        release = sum(e[0] for e in excess) * -math.expm1(-dt / gas.release_time)
-        absorb_bubbles = min(-sum(e[1] for e in excess[:2]) * -math.expm1(-dt / gas.absorption_time), free + release)
-        absorb_charge = min(-excess[2][1] * -math.expm1(-dt / gas.absorption_time), charge)
-        base_power = float(np.mean(signals[_S["base_valve_power"]]))
-        entrained = min(gas.entrainment * base_power * dt / nu_ratio, charge - absorb_charge)
-        settled_gas = (free + release - absorb_bubbles) * excess[2][2] * -math.expm1(-dt / gas.settling_time)
-        dissolved += absorb_bubbles + absorb_charge - release
-        free += release - absorb_bubbles + entrained - settled_gas
-        charge += settled_gas - entrained - absorb_charge
+        for piece in np.array_split(signals, min(GAS_SLICES, signals.shape[1]), axis=1):
+            free, dissolved, charge = _gas_step(params, piece, piece.shape[1] / rate, free, dissolved, charge,
+                                                nu_ratio, rho_ratio)
     return DamperCondition(float(temperature), free, dissolved, charge,
                            condition.heat_dissipated + power * dt, condition.heat_lost + heat_lost)
+
+
+def _gas_step(params, signals, dt, free, dissolved, charge, nu_ratio, rho_ratio):
+    """Nitrogen transfers over ``dt`` [s] of samples ``signals``: release, re-absorption, entrainment, settling."""
+    gas, fl = params.damper.gas, params.damper.fluid
+    oil = oil_mass(params)
+    total = signals[_S["rebound_mass"]] + signals[_S["compression_mass"]] + signals[_S["reserve_mass"]]
+    excess = []  # dissolved minus saturation per chamber, mean over the samples [kg]: above 0, below 0, share
+    for mass, pressure in (("rebound_mass", "rebound_pressure"), ("compression_mass", "compression_pressure"),
+                           ("reserve_mass", "reserve_pressure")):
+        share = signals[_S[mass]] / total
+        c_sat = saturation_mass_ratio(signals[_S[pressure]], gas.bunsen_coefficient,
+                                      fl.reference_density * rho_ratio, fl.gas_molar_mass, fl.gas_constant)
+        delta = share * (dissolved - c_sat * oil)
+        excess.append((float(np.mean(np.maximum(delta, 0.0))), float(np.mean(np.minimum(delta, 0.0))),
+                       float(np.mean(share))))
+    release = sum(e[0] for e in excess) * -math.expm1(-dt / gas.release_time)
+    absorb_bubbles = min(-sum(e[1] for e in excess[:2]) * -math.expm1(-dt / gas.absorption_time), free + release)
+    absorb_charge = min(-excess[2][1] * -math.expm1(-dt / gas.absorption_time), charge)
+    base_power = float(np.mean(signals[_S["base_valve_power"]]))
+    entrained = min(gas.entrainment * base_power * dt / nu_ratio, charge - absorb_charge)
+    settled = (free + release - absorb_bubbles) * excess[2][2] * -math.expm1(-dt / gas.settling_time)
+    return (free + release - absorb_bubbles + entrained - settled,
+            dissolved + absorb_bubbles + absorb_charge - release,
+            charge + settled - entrained - absorb_charge)

@@ -14,6 +14,7 @@ import numpy as np
 
 from .condition import DamperCondition
 from .drives import RandomDrive, SineDrive
+from .errors import InputError
 from .parameters import Parameters, default_parameters, replace
 from .result import SimulationResult
 from .simulation import simulate
@@ -31,6 +32,9 @@ def with_physics(params: Parameters, thermal: bool = True, gas: bool = True) -> 
 
 def warm_up_drive(velocity: float = 0.25, amplitude: float = 0.025, duration: float = 600.0) -> SineDrive:
     """A sine of peak stroke velocity ``velocity`` [m/s] and ``amplitude`` [m] for about ``duration`` [s]."""
+    for name, value in (("velocity", velocity), ("amplitude", amplitude), ("duration", duration)):
+        if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
+            raise InputError(f"warm-up {name} = {value!r}: must be a positive number")
     frequency = velocity / (2.0 * np.pi * amplitude)
     return SineDrive(amplitude=amplitude, frequency=frequency, cycles=max(1, int(round(duration * frequency))))
 

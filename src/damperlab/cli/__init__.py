@@ -13,9 +13,10 @@ import sys
 
 from ..errors import InputError, SimulationError
 
-COMMANDS = ("params", "simulate", "synthesize", "calibrate", "sensitivity", "fv", "optimize", "report", "demo", "app")
+COMMANDS = ("params", "simulate", "synthesize", "calibrate", "sensitivity", "fv", "optimize", "warmup", "report", "demo",
+            "app")
 # what --out names: a folder checked and given a manifest (a study's folder resumes), or one file
-OUTPUT_KIND = {"simulate": "folder", "calibrate": "folder", "fv": "folder", "optimize": "folder", "demo": "folder",
+OUTPUT_KIND = {"simulate": "folder", "calibrate": "folder", "fv": "folder", "optimize": "folder", "warmup": "folder", "demo": "folder",
                "sensitivity": "study", "synthesize": "file", "report": "file", "params": "file"}
 # optional dependency (top-level module) -> extra that installs it
 EXTRAS = {"matplotlib": "plot", "SALib": "sensitivity", "dask": "dask", "distributed": "dask", "nptdms": "formats"}
@@ -31,6 +32,8 @@ SUMMARIES = {
     "sensitivity": "vibration contributors: the paper's one-at-a-time study, Morris or Sobol",
     "fv": "force-velocity curve, work diagrams and gas force (model or dyno file); fit to a target F-v",
     "optimize": "minimise rod-acceleration band rms subject to an F-v tolerance band",
+    "warmup": "the random test before and after a warm-up that heats and aerates the oil (docs/model.md, the "
+              "paper's aeration finding)",
     "report": "one self-contained HTML report of output folders",
     "demo": "run the main job on the embedded defaults into demo-output/",
     "app": "live what-if page in the browser: controls, PSD, F-v band, tolerances",

@@ -43,6 +43,9 @@ def _steps(out):
         ("sensitivity: the paper's one-at-a-time study, low (±10 %) and high (±30 %) ranges",
          ["sensitivity", "--out", str(out / "sensitivity")]),
         ("F-v characterisation on the virtual tester (0.05-1.0 m/s)", ["fv", "--out", str(out / "fv")]),
+        ("warm-up: the paper's test before and after 10 minutes at 0.25 m/s, thermal and gas physics on "
+         "(temperature, free gas, PSD before/after; docs/model.md, the paper's aeration finding)",
+         ["warmup", "--out", str(out / "warmup")]),
         ("design optimisation: 50-500 Hz band rms over topmount stiffness and three valves, F-v within ±10 %",
          ["optimize", "--population", "3", "--iterations", "3", "--out", str(out / "optimize")]),
     ]

@@ -134,8 +134,18 @@ def outputs(tmp_path_factory):
 @pytest.fixture(scope="module")
 def report(outputs):
     out = outputs / "report.html"
-    build_report([outputs / "paper", outputs / "soft", outputs / "studies"], out, title="Story")
+    VERDICTS.clear()
+    build_report([outputs / "paper", outputs / "soft", outputs / "studies"], out, title="Story", verdicts=VERDICTS)
     return out
+
+
+VERDICTS: list = []
+
+
+def test_verdicts_are_returned_failures_first(report):
+    statuses = [v.status for v in VERDICTS]
+    assert statuses[0] == "fail" and statuses == sorted(statuses, key=["fail", "warn", "ok", "info"].index)
+    assert [v.topic for v in VERDICTS if v.status == "fail"] == ["lack of fit"]
 
 
 def _text(path: Path) -> str:

@@ -29,6 +29,12 @@ def run(args: argparse.Namespace) -> int:
     command = ["damperlab", "report", *args.dirs, "--out", args.out]
     if args.title:
         command += ["--title", args.title]
-    path = build_report(args.dirs, args.out, title=args.title, command_lines=[shlex.join(command)])
-    print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
+    verdicts: list = []
+    path = build_report(args.dirs, args.out, title=args.title, command_lines=[shlex.join(command)], verdicts=verdicts)
+    counts = {status: sum(v.status == status for v in verdicts) for status in ("fail", "warn", "ok")}
+    print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB): {counts['fail']} failure(s), {counts['warn']} point(s) "
+          f"to check, {counts['ok']} check(s) passed")
+    for v in verdicts:
+        if v.status in ("fail", "warn"):
+            print(f"  {v.word}: {v.topic}: {v.text}")
     return 0

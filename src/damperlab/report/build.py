@@ -38,7 +38,8 @@ def _environment():
 
 
 def build_report(dirs: Iterable[str | Path], out_path: str | Path, *, title: str | None = None,
-                 command_lines: Sequence[str] | None = None, image_budget: int = BUDGET) -> Path:
+                 command_lines: Sequence[str] | None = None, image_budget: int = BUDGET,
+                 verdicts: list | None = None) -> Path:
     """Write one offline HTML report of the outputs found in ``dirs``.
 
     Each folder may be an output folder of ``damperlab simulate``, ``calibrate``,
@@ -61,6 +62,8 @@ def build_report(dirs: Iterable[str | Path], out_path: str | Path, *, title: str
         Command lines to list in the provenance block (e.g. the one that built the report).
     image_budget : int
         Bytes of PNG data the figures should fit in together (default 560 kB, about 750 kB as base64).
+    verdicts : list, optional
+        Filled with the summary's verdicts (:class:`damperlab.report.story.Verdict`, failures first).
 
     Returns
     -------
@@ -90,6 +93,8 @@ def build_report(dirs: Iterable[str | Path], out_path: str | Path, *, title: str
     sections.append(provenance_section(outputs, sets, list(command_lines or ()), created, story))
     sections.append(data_section(outputs))
     Numbering(sections)
+    if verdicts is not None:
+        verdicts.extend(story.ordered())
     pictures = [p for s in sections for part in s.parts for b in part.blocks if isinstance(b, Figures)
                 for p in b.pictures]
     fit_budget(pictures, image_budget)

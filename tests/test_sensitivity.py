@@ -85,7 +85,8 @@ def test_weights_sum_to_one_and_follow_the_analytic_signs(scale):
         result = run_oat_study(_definition(psd_scale=scale), p, ex, response=Oscillator(), progress=False)
     ds = result.dataset
     assert ds.attrs["psd_scale"] == scale and result.psd_label in ds["weight"].attrs["long_name"]
-    assert ("log10" in ds["delta"].attrs["units"]) == (scale == "log")
+    assert (ds["delta"].attrs["units"] == "1") == (scale == "log")  # a log10 difference: decades, no unit
+    assert ("log10" in ds["delta"].attrs["long_name"]) == (scale == "log")
     f = ds["frequency"].values
     f0 = math.sqrt(p.damper.topmount.stiffness / p.damper.topmount.moving_mass) / (2 * math.pi)
     for r in result.ranges:

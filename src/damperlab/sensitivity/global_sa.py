@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
+from .._netcdf import cf_conventions
 from ..errors import InputError
 from ..executor import Executor, make_executor
 from ..parameters import Parameters, default_parameters, flatten, parameter_hash
@@ -470,7 +471,7 @@ def _dataset(definition, design: GlobalDesign, params, response, x, rms, indices
              "n_computed": report.computed, "n_reused": report.reused, "failures": json_attr(report.failures),
              "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
              "damperlab_version": package_version()}
-    return xr.Dataset(data, coords=coords, attrs=attrs)
+    return cf_conventions(xr.Dataset(data, coords=coords, attrs=attrs))  # as written to netCDF (CF-1.8)
 
 
 def _signal(response) -> str:

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from .._files import safe_name
+from .._netcdf import cf_conventions
 from ..errors import InputError
 from ..executor import Executor, make_executor
 from ..parameters import Parameters, default_parameters, flatten, parameter_hash
@@ -217,7 +218,7 @@ def _dataset(definition: StudyDefinition, params: Parameters, response, frequenc
              "n_computed": report.computed, "n_reused": report.reused, "failures": json_attr(report.failures),
              "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
              "damperlab_version": package_version()}
-    return xr.Dataset(data, coords=coords, attrs=attrs)
+    return cf_conventions(xr.Dataset(data, coords=coords, attrs=attrs))  # as written to netCDF (CF-1.8)
 
 
 def _signal(response) -> str:

@@ -200,5 +200,8 @@ def test_warmup_command(tmp_path, capsys):
     assert data["final_condition"]["temperature"] > data["initial_condition"]["temperature"]
     assert len(data["change_percent"]) == len(data["bands_Hz"])
     assert (out / "condition.png").exists() and (out / "psd_before_after.png").exists()
+    assert main(["report", str(out), "--out", str(tmp_path / "r.html")]) == 0
+    html = (tmp_path / "r.html").read_text()
+    assert "Warm-up: temperature, aeration and the random test" in html and "before and after the warm-up" in html
     assert main(["warmup", "--velocity", "-1", "--out", str(tmp_path / "bad")]) == 2
     assert "warm-up velocity = -1.0" in capsys.readouterr().err

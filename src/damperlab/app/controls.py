@@ -93,7 +93,8 @@ def controls_for(params: Parameters) -> list[Control]:
             for field, (unit, factor) in PARAMETRIC_FIELDS.items():
                 valve_controls.append(Control(f"{path}.{field}", f"{label}: {field.replace('_', ' ')}", "Valves",
                                               (0.5, 1.5), unit, factor, tolerance=0.05))
-    fixed = list(FIXED_CONTROLS)
+    flat = flatten(params)
+    fixed = [c for c in FIXED_CONTROLS if c.path in flat]  # a schema without one of them leaves it out
     return fixed[:2] + valve_controls + fixed[2:]
 
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import gc
 import logging
+import os
 import sys
 import warnings
 from contextlib import contextmanager
@@ -55,12 +56,20 @@ def read_mdf4(path, *, channels=None, units=None, rate=None) -> Measurement:
         raise InputError(f"{path}: reading MDF needs the optional package asammdf "
                          "(pip install 'damperlab[formats]')") from None
     path = require_file(path)
-    raw = parse_isolated(_parse, path, "MDF", channels)  # asammdf's C code can abort on a corrupt file
+    raw = parse_isolated(_parse, path, "MDF", channels, os.getpid())  # asammdf's C code can abort on a bad file
     return assemble(path, raw, file_format="mdf4", channels=channels, units=units, rate=rate)
 
 
-def _parse(path, channels) -> RawRecord:
-    """The selected channels of an MDF file as a RawRecord (run in a child by :func:`parse_isolated`)."""
+def _parse(path, channels, parent_pid=None) -> RawRecord:
+    """The selected channels of an MDF file as a RawRecord (run in a child by :func:`parse_isolated`).
+
+    In the child (a pid other than ``parent_pid``), stderr is closed first, so that a C-level
+    abort message (glibc's) does not add to the one-line error the parent reports.
+    """
+    if parent_pid is not None and os.getpid() != parent_pid:
+        quiet = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(quiet, 2)
+        os.close(quiet)
     from asammdf import MDF
 
     size = path.stat().st_size

@@ -10,6 +10,7 @@ import time
 import tomllib
 import urllib.error
 import urllib.request
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -255,6 +256,12 @@ def test_damperlab_app_command_prints_its_address_and_serves(tmp_path):
         info = json.loads(urllib.request.urlopen(url + "api/info", timeout=30).read())
         stiffness = next(c for c in info["controls"] if c["path"] == STIFFNESS)
         assert stiffness["value"] == 2e5 and stiffness["paper"] == 1.9e5  # --set moves the baseline, not the paper
+        children = [int(c) for f in Path(f"/proc/{proc.pid}/task").glob("*/children") for c in f.read_text().split()]
+        assert children, "the F-v worker process"
     finally:
         proc.terminate()
         proc.wait(30)
+    deadline = time.time() + 20
+    while any(Path(f"/proc/{c}").exists() for c in children) and time.time() < deadline:
+        time.sleep(0.1)
+    assert not any(Path(f"/proc/{c}").exists() for c in children), "a worker outlived the server"

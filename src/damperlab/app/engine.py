@@ -45,6 +45,18 @@ def _simulate_options() -> dict:
     return {"accuracy_estimate": False} if "accuracy_estimate" in inspect.signature(simulate).parameters else {}
 
 
+def _die_with_parent() -> None:
+    """Initializer of the F–v worker: on Linux it is sent SIGTERM when the server process dies,
+    however that happens (a forked worker would otherwise outlive a killed server)."""
+    try:
+        import ctypes
+        import signal
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, int(signal.SIGTERM))  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # not Linux: the server's shutdown still stops the worker
+        pass
+
+
 def timed_fv_peaks(params: Parameters) -> tuple[dict, float]:
     """:func:`damperlab.fv.quick.fv_peaks` of the page's programme and the CPU time it took [s]."""
     c0 = time.process_time()
@@ -95,7 +107,8 @@ class Evaluator:
             return None
         try:
             if self._pool is None:
-                self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork"))
+                self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork"),
+                                                 initializer=_die_with_parent)
             return self._pool.submit(timed_fv_peaks, params)
         except (OSError, RuntimeError, ValueError):  # no worker to be had: the F–v runs here
             self._parallel = False

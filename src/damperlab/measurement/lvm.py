@@ -180,6 +180,14 @@ def _is_data(line, separator):
 
 def _numbers(rows, separator, decimal, width, where, first_line):
     """The data rows as a float table of ``width`` columns (an empty X field is NaN; comments dropped)."""
+    text = [row.replace(",", ".") for row in rows] if decimal == "," else rows
+    empty_x = all(not row.split(separator, 1)[0].strip() for row in rows)
+    for first in ((1,) if empty_x else (0,)):  # fast path: every field filled, or the X column empty in every row
+        try:
+            fast = np.loadtxt(text, delimiter=separator, usecols=range(first, width), ndmin=2, comments=None)
+        except ValueError:
+            continue
+        return fast if first == 0 else np.column_stack([np.full(len(rows), np.nan), fast])
     table = np.full((len(rows), width), np.nan)
     for i, row in enumerate(rows):
         fields = row.split(separator)

@@ -76,7 +76,7 @@ def test_hdf5_library_crash_and_hang_become_input_errors(tmp_path, monkeypatch):
     start = time.monotonic()
     with pytest.raises(InputError, match=r"x\.h5: reading the HDF5 file did not finish within \d+ s"):
         _isolate.parse_isolated(_spin, path, "HDF5")
-    assert time.monotonic() - start < 5
+    assert time.monotonic() - start < 8
     with pytest.raises(InputError, match=r"x\.h5: the HDF5 file needs more memory"):
         _isolate.parse_isolated(_allocate, path, "HDF5")
 

@@ -22,15 +22,18 @@ import warnings
 
 from ..errors import InputError
 
-BASE_TIME = 4.0  # CPU time allowed for any file [s] ...
+BASE_TIME = 2.0  # CPU time allowed for any file [s] ...
 RATE_FLOOR = 50e6  # ... plus its size read at this rate [bytes/s]
-WALL_FACTOR = 3.0  # wall-clock limit: this times the CPU limit (a busy machine is slower; a deadlock uses no CPU)
+WALL_FACTOR, WALL_EXTRA = 2.0, 2.0  # wall-clock limit: factor × CPU limit + extra [s] (a deadlock uses no CPU)
 MEMORY_BUDGET = 2 << 30  # address space a parse may add, besides 16 bytes per byte of file [bytes]
 ISOLATE = hasattr(os, "fork") and os.environ.get("DAMPERLAB_ISOLATE_READERS", "1") != "0"
 
 
 def time_limit(size: int) -> float:
-    """CPU time allowed to parse a file of ``size`` bytes [s] (wall clock: :data:`WALL_FACTOR` times it)."""
+    """CPU time allowed to parse a file of ``size`` bytes [s] (wall clock: ``WALL_FACTOR`` × it + ``WALL_EXTRA``).
+
+    A small file gets 2 s of CPU and 6 s of wall clock, so the CLI answers within 10 s.
+    """
     return BASE_TIME + size / RATE_FLOOR
 
 
@@ -82,7 +85,7 @@ def parse_isolated(parse, path, what: str, *args):
         finally:
             os._exit(code)
     os.close(write_end)
-    limit = WALL_FACTOR * cpu_limit
+    limit = WALL_FACTOR * cpu_limit + WALL_EXTRA
     chunks, deadline = [], time.monotonic() + limit
     try:
         while True:

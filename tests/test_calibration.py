@@ -98,16 +98,21 @@ def test_synthesize_marks_data_synthetic_and_files_read_back(tmp_path, truth):
 # --- Jacobian -------------------------------------------------------------------------------------
 
 def test_forward_difference_jacobian_matches_central_difference(clean, prior):
+    """The residual is smooth in the parameters: forward and central differences differ by the
+    forward step's truncation error, which halves with the step (measured for zeta_v: 3.6 %, 1.8 %,
+    0.9 % at steps 2e-4, 1e-4, 5e-5; noise or a solver event would not scale so)."""
     problem = CalibrationProblem(clean, prior, FREE)
     u = problem.to_unit(problem.start_values())
-    h = 1e-4
+    errors = []
     with ModelPool(problem, 2) as pool:
-        forward = Evaluator(problem, pool, fd_step=h).jacobian(u)
         evaluator = Evaluator(problem, pool)
-        central = np.column_stack([(evaluator.residual(u + h * e) - evaluator.residual(u - h * e)) / (2 * h)
-                                   for e in np.eye(len(u))])
-    error = np.linalg.norm(forward - central, axis=0) / np.linalg.norm(central, axis=0)
-    assert np.all(error < 0.01), error  # measured ~7e-4 (c_TM) and ~1e-3 (zeta_v)
+        for h in (2e-4, 1e-4):
+            forward = Evaluator(problem, pool, fd_step=h).jacobian(u)
+            central = np.column_stack([(evaluator.residual(u + h * e) - evaluator.residual(u - h * e)) / (2 * h)
+                                       for e in np.eye(len(u))])
+            errors.append(np.linalg.norm(forward - central, axis=0) / np.linalg.norm(central, axis=0))
+    assert np.all(errors[1] < 0.025), errors
+    assert np.all(errors[1] / errors[0] == pytest.approx(0.5, abs=0.1)), errors  # first order in the step
 
 
 # --- recovery -------------------------------------------------------------------------------------

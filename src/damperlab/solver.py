@@ -267,6 +267,8 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
     for i in range(n):
         inv_scale[i] = 1.0 / scale[i]
     h_prev = -1.0  # length of the last accepted step
+    # Newton iterations a stage may take: 8 at the default tolerance (1e-4), two more per decade tighter
+    max_newton = 8 if tol >= 1e-4 else 8 + int(math.ceil(2.0 * math.log10(1e-4 / tol)))
     # h_stack: pending sub-step lengths of the retry by halving (top = depth)
     t = t_start
     evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, f, sig)
@@ -311,7 +313,7 @@ def _integrate(y0, t_start, n_out, substeps, out_dt, c, tx, ty, td, tn, scales, 
                             pred = f[i]
                         guess[i] = base[i] + h * gamma * pred
                     it = _stage(t + cc[st] * h, base, guess, h * gamma, c, tx, ty, td, tn, scales, t0, dt, xs, vs,
-                                inv_scale, inv, tol, 8, y_stage, k_work, ks, st, res, delta, nosig, stats)
+                                inv_scale, inv, tol, max_newton, y_stage, k_work, ks, st, res, delta, nosig, stats)
                     if it < 0:
                         worst = -1
                         break

@@ -69,7 +69,7 @@ def test_sine_drive_option(tmp_path):
 def test_bad_parameter_name_exits_2_without_traceback(tmp_path):
     r = run_cli("simulate", "--set", "damper.topmount.stifness=2e5", "--out", str(tmp_path))
     assert r.returncode == 2
-    assert "did you mean 'stiffness'" in r.stderr
+    assert "did you mean 'damper.topmount.stiffness'" in r.stderr
     assert "Traceback" not in r.stderr
 
 

@@ -173,7 +173,8 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
     with np.errstate(divide="ignore", invalid="ignore"):
         disagreement = np.linalg.norm(forward - jacobian, axis=0) / np.linalg.norm(jacobian, axis=0)
     reasons = tuple(notes + ((f"forward (step {fd_step:g}) and central (step {uncertainty_step:g}) differences "
-                              f"disagree by {d:.0%}: the spectrum is not smooth in this parameter at that scale",)
+                              f"disagree by {d:.0%}: the spectrum is curved (or not smooth) in this parameter on "
+                              "that scale; the interval uses the central one",)
                              if d > 0.1 else ())
                     for notes, d in zip(uncertainty.reasons, disagreement))
     uncertainty = dataclasses.replace(uncertainty, reasons=reasons)

@@ -129,3 +129,18 @@ def test_one_progress_convention_in_the_api():
     with make_executor("serial") as executor:
         executor.map(abs, [-1, -2, -3], progress=lambda done, total: runs.append((done, total)))
     assert runs == [(1.0, 3.0), (2.0, 3.0), (3.0, 3.0)]
+
+
+def test_sensitivity_samples_option(tmp_path, capsys):
+    """issue 13: Sobol's base samples (and Morris trajectories) from the CLI; merged factors are named."""
+    from damperlab.cli import main
+    assert main(["sensitivity", "--method", "oat", "--samples", "4", "--out", str(tmp_path / "o")]) == 2
+    assert "--samples applies to --method morris or sobol only" in capsys.readouterr().err
+    out = tmp_path / "s"
+    assert main(["sensitivity", "--method", "sobol", "--samples", "4", "--set", "test.duration=0.5",
+                 "--scheduler", "serial", "--no-figures", "--no-progress", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "factor cross_section moves damper.geometry.rod_diameter" in text
+    import json
+    data = json.loads((out / "sensitivity.json").read_text())
+    assert data["runs"] == 4 * (8 + 2)  # N (k + 2) for the 8 global factors

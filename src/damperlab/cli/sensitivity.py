@@ -30,6 +30,9 @@ def register(subparsers) -> None:
                         help="one-at-a-time (paper, default), Morris screening or Sobol indices of band rms")
     parser.add_argument("--range", default="both", metavar="low|high|both",
                         help="one-at-a-time range to run: a range name of the study, or both (default: all)")
+    parser.add_argument("--samples", type=int, metavar="N",
+                        help="Sobol base samples (default 64: runs = N x (factors + 2)) or Morris trajectories "
+                             "(default 10); more give steadier indices (with 64, ST of a factor can exceed 1)")
     parser.add_argument("--psd-scale", choices=("log", "linear"),
                         help="A of eqs. 20-21: log10 or linear PSD (default: the study's, log)")
     parser.add_argument("--scheduler", metavar="ADDRESS",
@@ -57,6 +60,17 @@ def run(args: argparse.Namespace) -> int:
         definition = definition.with_ranges([args.range])
     elif args.method != "oat" and args.range != "both":
         raise InputError(f"--range {args.range} applies to --method oat only")
+    if args.samples is not None:
+        if args.method == "oat":
+            raise InputError("--samples applies to --method morris or sobol only")
+        if not 2 <= args.samples <= 1_000_000:
+            raise InputError(f"--samples {args.samples}: expected a whole number from 2 to 1000000")
+        if args.method == "sobol":
+            definition = dataclasses.replace(definition, sobol=dataclasses.replace(definition.sobol,
+                                                                                   base_samples=args.samples))
+        else:
+            definition = dataclasses.replace(definition, morris=dataclasses.replace(definition.morris,
+                                                                                    trajectories=args.samples))
     params = parameters_from_args(args)
     executor = make_executor(args.scheduler, args.workers)  # checks --scheduler/--workers before writing
     out = output_dir(args.out)
@@ -86,6 +100,9 @@ def run(args: argparse.Namespace) -> int:
         print(result.summary())
     else:
         print(f"{args.method} study {definition.name!r}: {report.summary()}")
+        merged = [f for f in definition.global_factors if len(f.paths) > 1]
+        for factor in merged:  # say where the global study's factors differ from Table 4's
+            print(f"  factor {factor.name} moves {', '.join(factor.paths)} together ({factor.label})")
         for band in definition.bands:
             top = result.ranking(band.name)[:3]
             key = "mu_star" if args.method == "morris" else "ST"

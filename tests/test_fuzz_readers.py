@@ -184,3 +184,14 @@ def test_cli_subprocess_on_a_memory_bomb(tmp_path):
                           capture_output=True, text=True, timeout=60)
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert "CHANNELS=1000000000000" in done.stderr and time.monotonic() - start < 30
+
+
+def test_cli_subprocess_on_a_truncated_tdms_prints_one_line(tmp_path):
+    """npTDMS warns on stderr about a short segment; the CLI must still print one line only."""
+    import subprocess
+
+    path = _corrupt("tdms", tmp_path, "truncated")
+    done = subprocess.run([sys.executable, "-m", "damperlab", "fv", "--measurement", str(path)],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and done.stdout == ""
+    assert len(done.stderr.strip().splitlines()) == 1 and path.name in done.stderr

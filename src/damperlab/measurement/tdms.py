@@ -56,7 +56,7 @@ def _parse(path) -> RawRecord:
 
     from nptdms import TdmsFile
 
-    logging.getLogger("nptdms").setLevel(logging.ERROR)  # its warnings about a bad file become our error
+    _quiet_nptdms(logging.ERROR)  # its warnings about a bad file (printed to stderr) become our one error
     size = path.stat().st_size
     with TdmsFile.open(path) as file:
         groups = file.groups()
@@ -82,6 +82,21 @@ def _parse(path) -> RawRecord:
         metadata = {key: _property(value) for key, value in {**file.properties, **group.properties}.items()}
         metadata["tdms_group"] = group.name
         return RawRecord(columns, file_units, _sample_rate(group, path), metadata)
+
+
+def _quiet_nptdms(level) -> None:
+    """Raise the level of npTDMS's own loggers (it sets one per module, with a stderr handler)."""
+    import logging
+
+    try:
+        from nptdms.log import log_manager
+
+        log_manager.set_level(level)
+    except (ImportError, AttributeError):
+        pass
+    for name, logger in list(logging.Logger.manager.loggerDict.items()):
+        if name.startswith("nptdms") and isinstance(logger, logging.Logger):
+            logger.setLevel(level)
 
 
 def _sample_rate(group, path):

@@ -484,7 +484,11 @@ def make_executor(scheduler=None, workers: int | None = None) -> Executor:
 
 
 class _ProgressBar:
-    """tqdm on stderr: done/total, rate, elapsed < remaining, and the failure count."""
+    """tqdm on stderr: done/total, rate, elapsed < remaining, and the failure count.
+
+    The clock restarts at the first finished run, so the time the workers take to compile or
+    load the solver does not inflate the remaining-time estimate.
+    """
 
     def __init__(self, total: int, description: str, enabled):
         self.failed = 0
@@ -509,6 +513,10 @@ class _ProgressBar:
             if not ok:
                 self._bar.set_postfix_str(f"failed {self.failed}", refresh=False)
             self._bar.update(1)
+            if self.done == 1:  # the workers compiled (or loaded) the solver before this: rate and ETA from now on
+                self._bar.start_t = self._bar.last_print_t = self._bar._time()
+                self._bar.initial = self._bar.last_print_n = 1  # tqdm's rate is (n - initial) / elapsed
+                self._bar.refresh()
 
     def note(self, text: str) -> None:
         """Print a line above the bar (on stderr even without a bar)."""

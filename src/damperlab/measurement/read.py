@@ -20,7 +20,7 @@ from .types import Measurement
 READERS = {"csv": read_csv, "mat": read_mat, "hdf5": read_hdf5, "netcdf": read_netcdf, "tdms": read_tdms,
            "rpc3": read_rpc3, "lvm": read_lvm, "mdf4": read_mdf4, "uff58": read_uff58}
 EXTENSIONS = {".csv": "csv", ".txt": "csv", ".mat": "mat", ".h5": "hdf5", ".hdf5": "hdf5", ".nc": "netcdf",
-              ".tdms": "tdms", ".rsp": "rpc3", ".drv": "rpc3", ".tim": "rpc3", ".rpc": "rpc3",
+              ".tdms": "tdms", ".rsp": "rpc3", ".drv": "rpc3", ".tim": "rpc3", ".rpc": "rpc3", ".rpc3": "rpc3",
               ".lvm": "lvm", ".mf4": "mdf4", ".mdf": "mdf4", ".uff": "uff58", ".unv": "uff58"}
 FORMATS = (*READERS, "dyno")
 

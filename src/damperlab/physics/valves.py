@@ -20,6 +20,19 @@ from ._jit import jit
 
 
 @jit
+def _interval(dp, x, row, last):
+    """Index ``lo`` of the table interval [x[row, lo], x[row, lo + 1]) holding ``dp`` (bisection)."""
+    lo, hi = 0, last
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if x[row, mid] <= dp:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@jit
 def table_flow(dp, x, y, d, row, n):
     """Flow [m^3/s] of tabulated valve ``row`` at pressure drop ``dp`` >= 0 [Pa].
 
@@ -30,13 +43,8 @@ def table_flow(dp, x, y, d, row, n):
     last = n - 1
     if dp >= x[row, last]:
         return y[row, last] + d[row, last] * (dp - x[row, last])
-    lo, hi = 0, last
-    while hi - lo > 1:
-        mid = (lo + hi) >> 1
-        if x[row, mid] <= dp:
-            lo = mid
-        else:
-            hi = mid
+    lo = _interval(dp, x, row, last)
+    hi = lo + 1
     h = x[row, hi] - x[row, lo]
     t = (dp - x[row, lo]) / h
     t2 = t * t
@@ -51,13 +59,8 @@ def table_slope(dp, x, y, d, row, n):
     last = n - 1
     if dp >= x[row, last]:
         return d[row, last]
-    lo, hi = 0, last
-    while hi - lo > 1:
-        mid = (lo + hi) >> 1
-        if x[row, mid] <= dp:
-            lo = mid
-        else:
-            hi = mid
+    lo = _interval(dp, x, row, last)
+    hi = lo + 1
     h = x[row, hi] - x[row, lo]
     t = (dp - x[row, lo]) / h
     t2 = t * t

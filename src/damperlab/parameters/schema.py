@@ -146,6 +146,8 @@ def check_text(path: str, value: Any, max_length: int) -> str:
         raise ParameterError(f"{path}: must not be empty")
     if len(value) > max_length:
         raise ParameterError(f"{path}: {len(value)} characters, at most {max_length} allowed")
+    if value.isprintable():  # fast path (refuses a superset: the exact test below decides)
+        return value
     bad = next((c for c in value if unicodedata.category(c) in ("Cc", "Cs", "Zl", "Zp")), None)
     if bad is not None:
         raise ParameterError(f"{path} = {value!r:.60}: must be one line of printable text (contains {bad!r})")

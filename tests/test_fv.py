@@ -294,6 +294,10 @@ def test_fit_gas_pressure_and_friction():
     assert fit.values[0] == pytest.approx(6.5e5, rel=0.02)
     assert fit.values[1] == pytest.approx(45.0, rel=0.05)
     assert [row["direction"] for row in fit.rows][-1] == "gas"
+    ds = fit.to_xarray()  # one xarray view of every result type (issue 13)
+    assert list(ds["parameter"].values) == list(fit.names)
+    assert ds["value"].values == pytest.approx(fit.values) and ds.sizes["row"] == len(fit.rows)
+    assert bool(ds["inside"].all()) == fit.all_inside
 
 
 # ----------------------------------------------------------------------------- command line and figures

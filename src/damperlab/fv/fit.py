@@ -170,6 +170,26 @@ class FVFit:
         """True if every compared point of the fitted F–v lies inside the tolerance band."""
         return all(row["inside"] for row in self.rows)
 
+    def to_xarray(self):
+        """The fit as an :class:`xarray.Dataset`: fitted parameters (start, value, bounds, at
+        bound, correlation) and the per-point table (dimension ``row``), signed in ``convention``."""
+        import xarray as xr
+
+        rows = self.table()
+        data = {"initial": ("parameter", np.asarray(self.initial, dtype=float)),
+                "value": ("parameter", np.asarray(self.values, dtype=float)),
+                "lower": ("parameter", np.asarray(self.lower, dtype=float)),
+                "upper": ("parameter", np.asarray(self.upper, dtype=float)),
+                "at_bound": ("parameter", np.asarray(self.at_bound)),
+                "correlation": (("parameter", "parameter_2"), np.asarray(self.correlation, dtype=float))}
+        for key in ("velocity", "target_force", "tolerance", "initial_force", "fitted_force", "deviation", "inside"):
+            data[key] = ("row", np.asarray([r[key] for r in rows]))
+        coords = {"parameter": list(self.names), "parameter_2": list(self.names),
+                  "point": ("row", [r["point"] for r in rows]), "direction": ("row", [r["direction"] for r in rows])}
+        return xr.Dataset(data, coords=coords, attrs={"convention": self.convention, "success": int(self.success),
+                                                       "all_inside": int(self.all_inside), "cost": float(self.cost),
+                                                       "message": str(self.message)})
+
     def table(self) -> list[dict[str, Any]]:
         """Per point and direction, before and after, forces signed in ``convention``."""
         sign = sign_from_rebound_positive(self.convention)

@@ -205,3 +205,10 @@ def test_warmup_command(tmp_path, capsys):
     assert "Warm-up: temperature, aeration and the random test" in html and "before and after the warm-up" in html
     assert main(["warmup", "--velocity", "-1", "--out", str(tmp_path / "bad")]) == 2
     assert "warm-up velocity = -1.0" in capsys.readouterr().err
+
+
+def test_a_condition_needs_the_physics_switched_on():
+    with pytest.raises(dl.InputError, match="needs damper.thermal.enabled or damper.gas.enabled"):
+        dl.simulate(dl.replace(P, {"test.duration": 0.2}), condition=initial_condition(ON))
+    with pytest.raises(dl.InputError, match="must be a DamperCondition"):
+        dl.simulate(dl.replace(ON, {"test.duration": 0.2}), condition={"temperature": 300.0})

@@ -13,7 +13,8 @@ from .drives import Drive, RandomDrive, SineDrive
 from ._progress import progress_callback
 from .errors import AccuracyWarning, InputError, SimulationError
 from .condition import SIGNALS as CONDITION_SIGNALS
-from .condition import advance, initial_condition, is_active, model_at, oil_mass, rescale_chamber_masses
+from .condition import (DamperCondition, advance, initial_condition, is_active, model_at, oil_mass,
+                        rescale_chamber_masses)
 from .model import N_STATES, SIGNAL_NAMES, SIGNALS, compile_parameters, equilibrium_state
 from .parameters import Parameters, default_parameters, parameter_hash
 from .result import SimulationResult
@@ -103,6 +104,11 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
     start = _time.perf_counter()
     base = compile_parameters(params)
     slow = is_active(params)
+    if condition is not None and not slow:
+        raise InputError("simulate: condition= needs damper.thermal.enabled or damper.gas.enabled (with both off "
+                         "the model has no temperature or gas inventory to start from)")
+    if condition is not None and not isinstance(condition, DamperCondition):
+        raise InputError(f"simulate: condition must be a DamperCondition, got {type(condition).__name__}")
     state = (condition if condition is not None else initial_condition(params)) if slow else None
     model = model_at(base, params, state) if slow else base
     y = equilibrium_state(params, model)

@@ -69,3 +69,30 @@ def test_local_cluster_serves_its_dashboard_on_localhost():
         with urllib.request.urlopen(link, timeout=20) as page:
             assert page.status == 200
         assert [o.value for o in ex.map(math.sqrt, [9.0], progress=False)] == [3.0]
+
+
+BATCH_SIZES = []
+
+
+def _counting_batch(fn, tasks):
+    BATCH_SIZES.append(len(tasks))
+    return [(fn(t), None, None, 0.0) if t >= 0 else (None, "ValueError: math domain error", "", 0.0) for t in tasks]
+
+
+def test_large_maps_go_in_batches_and_every_task_comes_back_once(cluster, monkeypatch):
+    """executor.DASK_BATCH runs a task for maps of DASK_BATCH_FROM runs or more (93 % efficiency, README)."""
+    from dask.distributed import Client
+
+    from damperlab.executor import DASK_BATCH, DASK_BATCH_FROM
+    n = DASK_BATCH_FROM + 3  # a last, partial batch too
+    tasks = [float(i) - 5.0 for i in range(n)]  # five negative values fail, each alone
+    seen = []
+    import damperlab.executor as executor
+    monkeypatch.setattr(executor, "_guarded_batch", _counting_batch)  # the in-process cluster calls it here
+    BATCH_SIZES.clear()
+    with Client(cluster) as client, make_executor(client) as ex:
+        outcomes = ex.map(math.sqrt, tasks, progress=False, on_result=lambda o: seen.append(o.index))
+    assert sorted(seen) == list(range(n))
+    assert [o.error is not None for o in outcomes] == [t < 0 for t in tasks]
+    assert [o.value for o in outcomes[5:]] == pytest.approx([math.sqrt(t) for t in tasks[5:]])
+    assert max(BATCH_SIZES) == DASK_BATCH > 1 and sum(BATCH_SIZES) == n and len(BATCH_SIZES) == -(-n // DASK_BATCH)

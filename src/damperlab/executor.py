@@ -84,6 +84,18 @@ def _guarded(fn: Callable[[Any], Any], task: Any) -> tuple[Any, str | None, str 
     return value, None, None, time.perf_counter() - start
 
 
+def _guarded_batch(fn: Callable[[Any], Any], tasks: list) -> list:
+    """:func:`_guarded` for each of several tasks sent to one Dask worker as one task."""
+    return [_guarded(fn, task) for task in tasks]
+
+
+DASK_BATCH = 8
+"""Runs sent to a Dask worker as one task when a map has at least DASK_BATCH_FROM runs, so the
+scheduler, which shares the study's process and cores, handles an eighth of the tasks
+(``benchmarks/study_scale.py``, 2 cores, 10,240 runs of 1 s: parallel efficiency 83 % with one
+run a task, 90 % with 4, 93 % with 8)."""
+DASK_BATCH_FROM = 256
+
 MAX_ATTEMPTS = 3
 """Times a task is started on a local pool before a worker death during it counts as its failure."""
 
@@ -420,8 +432,10 @@ class Executor:
         from dask.distributed import as_completed
 
         client = self._dask_client()
-        call = functools.partial(_guarded, fn)
-        todo = iter(range(len(tasks)))
+        size = DASK_BATCH if len(tasks) >= DASK_BATCH_FROM else 1
+        batches = [list(range(i, min(i + size, len(tasks)))) for i in range(0, len(tasks), size)]
+        call = functools.partial(_guarded_batch, fn)
+        todo = iter(batches)
         index: dict = {}
         queue = as_completed()
 
@@ -431,25 +445,26 @@ class Executor:
             if recount:
                 window[0] = max(8, IN_FLIGHT_PER_WORKER * sum(client.nthreads().values()))
             while len(index) < window[0]:
-                i = next(todo, None)
-                if i is None:
+                batch = next(todo, None)
+                if batch is None:
                     return
-                future = client.submit(call, tasks[i], pure=False)
-                index[future.key] = i
+                future = client.submit(call, [tasks[i] for i in batch], pure=False)
+                index[future.key] = batch
                 queue.add(future)
 
         try:
             top_up(True)
             for count, future in enumerate(queue, 1):
-                i = index.pop(future.key)
+                batch = index.pop(future.key)
                 try:
-                    outcome = TaskOutcome(i, *future.result())
+                    outcomes = [TaskOutcome(i, *result) for i, result in zip(batch, future.result())]
                 except Exception as exc:  # a worker was lost too often (KilledWorker) or the task could not be sent
-                    outcome = TaskOutcome(i, error=f"{type(exc).__name__}: {exc}",
-                                          traceback="".join(traceback.format_exception(exc)))
+                    outcomes = [TaskOutcome(i, error=f"{type(exc).__name__}: {exc}",
+                                            traceback="".join(traceback.format_exception(exc))) for i in batch]
                 future.release()  # the cluster forgets the result: memory stays bounded
                 top_up(count % 32 == 0)
-                deliver(outcome)
+                for outcome in outcomes:
+                    deliver(outcome)
         except BaseException:
             client.cancel(list(queue.futures))
             raise

@@ -51,6 +51,17 @@ class RawRecord:
     metadata: dict[str, Any] = field(default_factory=dict)
 
 
+def require_module(path, module: str, package: str, what: str):
+    """Import optional ``module`` for reading ``path``, or InputError naming the package and the extra."""
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise InputError(f"{path}: reading {what} needs the optional package {package} "
+                         "(pip install 'damperlab[formats]')") from None
+
+
 def assemble(path, raw: RawRecord, *, file_format: str, channels=None, units=None, rate=None) -> Measurement:
     """Select, convert to SI, check and (if ``rate`` is given) resample a file's data.
 

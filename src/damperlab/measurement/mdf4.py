@@ -23,7 +23,7 @@ from contextlib import contextmanager
 import numpy as np
 
 from ..errors import InputError
-from ._common import RawRecord, assemble, require_file, select_channels
+from ._common import RawRecord, assemble, require_file, require_module, select_channels
 from ._isolate import parse_isolated
 from .types import Measurement
 
@@ -50,11 +50,7 @@ def read_mdf4(path, *, channels=None, units=None, rate=None) -> Measurement:
     Measurement
         ``metadata`` holds ``mdf_version``, ``recorded_at`` (ISO) and the groups read.
     """
-    try:
-        import asammdf  # noqa: F401
-    except ImportError:
-        raise InputError(f"{path}: reading MDF needs the optional package asammdf "
-                         "(pip install 'damperlab[formats]')") from None
+    require_module(path, "asammdf", "asammdf", "MDF")
     path = require_file(path)
     raw = parse_isolated(_parse, path, "MDF", channels, os.getpid())  # asammdf's C code can abort on a bad file
     return assemble(path, raw, file_format="mdf4", channels=channels, units=units, rate=rate)

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
-from ._common import RawRecord, assemble, plain, require_file, text
+from ._common import RawRecord, assemble, plain, require_file, require_module, text
 from ._isolate import parse_isolated
 from .types import Measurement
 
@@ -41,11 +41,7 @@ def read_tdms(path, *, channels=None, units=None, rate=None) -> Measurement:
     -------
     Measurement
     """
-    try:
-        import nptdms  # noqa: F401
-    except ImportError:
-        raise InputError(f"{path}: reading TDMS needs the optional package npTDMS "
-                         "(pip install 'damperlab[formats]')") from None
+    require_module(path, "nptdms", "npTDMS", "TDMS")
     path = require_file(path)
     raw = parse_isolated(_parse, path, "TDMS")
     return assemble(path, raw, file_format="tdms", channels=channels, units=units, rate=rate)

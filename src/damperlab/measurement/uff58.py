@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..units import factor
-from ._common import RawRecord, assemble, require_file, select_channels
+from ._common import RawRecord, assemble, require_file, require_module, select_channels
 from .mdf4 import _reason
 from .types import Measurement
 
@@ -43,11 +43,7 @@ def read_uff58(path, *, channels=None, units=None, rate=None) -> Measurement:
     -------
     Measurement
     """
-    try:
-        import pyuff
-    except ImportError:
-        raise InputError(f"{path}: reading UFF needs the optional package pyuff "
-                         "(pip install 'damperlab[formats]')") from None
+    pyuff = require_module(path, "pyuff", "pyuff", "UFF")
     path = require_file(path)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

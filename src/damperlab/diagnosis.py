@@ -34,7 +34,7 @@ import numpy as np
 from scipy import stats
 
 from .calibration import calibrate
-from .calibration.free import FreeParameter
+from .calibration.free import TABLE3, FreeParameter
 from .errors import InputError, ParameterError
 from .measurement import Measurement, read_measurement
 from .parameters import Parameters, default_parameters, field_info, flatten
@@ -100,6 +100,26 @@ def candidate_parameters(candidates, parameters: Parameters) -> tuple[FreeParame
     twice = sorted({p for p in paths if paths.count(p) > 1})
     if twice or not out:
         raise InputError(f"candidate(s) given twice: {', '.join(twice)}" if twice else "no candidate given")
+    return tuple(out)
+
+
+def _golden_free(items, cands, params) -> tuple[FreeParameter, ...]:
+    """The golden calibration's free parameters: ``"table3"`` (the paper's four, Table 3 bounds), a
+    candidate (its bounds), a Table 3 path (its bounds), else as :func:`candidate_parameters`."""
+    out = []
+    for item in [items] if isinstance(items, str) else items:
+        if item == "table3":
+            out += TABLE3
+        elif isinstance(item, str) and ":" not in item:
+            out.append(next((c for c in (*cands, *TABLE3) if c.path == item), None)
+                       or candidate_parameters([item], params)[0])
+        else:
+            out += candidate_parameters([item], params)
+    paths = [f.path for f in out]
+    twice = sorted({p for p in paths if paths.count(p) > 1})
+    if twice or not out:
+        raise InputError(f"golden free parameter(s) given twice: {', '.join(twice)}" if twice
+                         else "no golden free parameter given")
     return tuple(out)
 
 
@@ -208,7 +228,7 @@ def changes(golden: PartFit, part: PartFit, candidates, level: float = 0.95, min
     return sorted(out, key=lambda c: (not c.identifiable, -c.z if c.identifiable else 0.0))
 
 
-def verdict(rows: Sequence[Change], part: PartFit, min_change: float = 0.0) -> str:
+def verdict(rows: Sequence[Change], golden: PartFit, part: PartFit, min_change: float = 0.0) -> str:
     """The plain-language verdict: what moved, what did not, what the tests cannot tell."""
     moved = [c for c in rows if c.moved]
     small = [c for c in rows if c.identifiable and not c.moved and (c.lower > 0 or c.upper < 0)]
@@ -224,6 +244,9 @@ def verdict(rows: Sequence[Change], part: PartFit, min_change: float = 0.0) -> s
         text += f"; changed by less than {100 * min_change:g} %: " + ", ".join(c.text() for c in small)
     if unknown:
         text += "; not identifiable from these tests: " + ", ".join(c.name for c in unknown)
+    if golden.lack_of_fit and golden.lack_of_fit.get("trustworthy") is False:
+        text += ("; WARNING: the golden part's fit leaves a model discrepancy (lack of fit): free more of its "
+                 "parameters (golden_free, e.g. the rig's: table3)")
     if part.lack_of_fit and part.lack_of_fit.get("trustworthy") is False:
         text += ("; WARNING: the part's fit leaves a model discrepancy (lack of fit): it differs in a way the "
                  "candidates do not describe, so these changes may be compensations")
@@ -345,9 +368,10 @@ def diagnose(golden, part, parameters: Parameters | None = None, candidates=None
         Parameters that may have moved (see :func:`candidate_parameters`); default
         :data:`DEFAULT_CANDIDATES`.
     golden_free : sequence, optional
-        Free parameters of the golden calibration (``"path[:lo:hi[:log]]"`` or
-        :class:`FreeParameter`); default the candidates. Those that are not candidates (e.g. the
-        rig's) stay at the golden values for the part: same rig, same mounting.
+        Free parameters of the golden calibration besides the candidates: ``"table3"`` (the
+        rig's and mounting's four of the paper's Table 3, their bounds), or names and paths as
+        in ``candidates`` (a Table 3 path takes its Table 3 bounds). They stay at the golden
+        values for the part: same rig, same mounting.
     level : float
         Simultaneous confidence level of the change intervals [-].
     min_change : float
@@ -380,9 +404,8 @@ def diagnose(golden, part, parameters: Parameters | None = None, candidates=None
         raise InputError(f"max_correlation must lie in (0, 1], got {max_correlation!r}")
     params = parameters if parameters is not None else default_parameters()
     cands = candidate_parameters(candidates, params)
-    gfree = cands if golden_free is None else tuple(
-        f if isinstance(f, FreeParameter) else next((c for c in cands if c.path == f), None) or
-        candidate_parameters([f], params)[0] for f in ([golden_free] if isinstance(golden_free, str) else golden_free))
+    gfree = cands if golden_free is None else cands + tuple(
+        f for f in _golden_free(golden_free, cands, params) if f.path not in {c.path for c in cands})
     golden_tests, part_tests = _tests(golden, "golden"), _tests(part, "part")
     options = {"level": level, "method": "trf", **options}
     began = time.perf_counter()
@@ -395,7 +418,7 @@ def diagnose(golden, part, parameters: Parameters | None = None, candidates=None
 
         fv = {"golden (fitted)": fv_from_model(g.parameters, fv_programme),
               "part (fitted)": fv_from_model(p.parameters, fv_programme)}
-    return DiagnosisResult(rows, verdict(rows, p, min_change), g, p, cands, level, min_change, fv,
+    return DiagnosisResult(rows, verdict(rows, g, p, min_change), g, p, cands, level, min_change, fv,
                            [t.metadata.get("source", "") for t in golden_tests],
                            [t.metadata.get("source", "") for t in part_tests], time.perf_counter() - began)
 

@@ -13,10 +13,10 @@ import sys
 
 from ..errors import InputError, SimulationError
 
-COMMANDS = ("params", "simulate", "synthesize", "calibrate", "sensitivity", "fv", "optimize", "warmup", "report", "demo",
-            "app")
+COMMANDS = ("params", "simulate", "synthesize", "calibrate", "diagnose", "sensitivity", "fv", "optimize", "warmup",
+            "report", "demo", "app")
 # what --out names: a folder checked and given a manifest (a study's folder resumes), or one file
-OUTPUT_KIND = {"simulate": "folder", "calibrate": "folder", "fv": "folder", "optimize": "folder", "warmup": "folder", "demo": "folder",
+OUTPUT_KIND = {"simulate": "folder", "calibrate": "folder", "diagnose": "folder", "fv": "folder", "optimize": "folder", "warmup": "folder", "demo": "folder",
                "sensitivity": "study", "synthesize": "file", "report": "file", "params": "file"}
 # optional dependency (top-level module) -> extra that installs it
 EXTRAS = {"matplotlib": "plot", "SALib": "sensitivity", "dask": "dask", "distributed": "dask", "nptdms": "formats"}
@@ -29,6 +29,7 @@ SUMMARIES = {
     "simulate": "simulate one test of the damper on the tester",
     "synthesize": "write a synthetic (virtual-rig) measurement at chosen true parameter values",
     "calibrate": "calibrate the model to a measured (or synthetic) rod-acceleration spectrum",
+    "diagnose": "which physical parameters of a production part moved from the golden part's",
     "sensitivity": "vibration contributors: the paper's one-at-a-time study, Morris or Sobol",
     "fv": "force-velocity curve, work diagrams and gas force (model or dyno file); fit to a target F-v",
     "optimize": "minimise rod-acceleration band rms subject to an F-v tolerance band",

@@ -1,0 +1,87 @@
+"""Figures of a production-part diagnosis (:func:`damperlab.diagnose`): the changes with their
+intervals, PSD and F–v overlays of the golden part, the production part and the fitted part."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .._files import save_figure as save_figure_file
+from ._figure import figure_axes, write
+
+MOVED_COLOUR, STILL_COLOUR, UNKNOWN_COLOUR = "tab:red", "tab:blue", "0.6"
+
+
+def changes_figure(result, *, ax=None, path=None):
+    """Relative change of every candidate [%] with its simultaneous interval, ranked top down;
+    moved in red, within in blue, not identifiable in grey (drawn at 0, no interval)."""
+    rows = result.changes
+    fig, ax = figure_axes(ax, 7.5, 0.45 * len(rows) + 1.4)
+    y = np.arange(len(rows))[::-1]
+    for yi, c in zip(y, rows):
+        colour = MOVED_COLOUR if c.moved else STILL_COLOUR if c.identifiable else UNKNOWN_COLOUR
+        if c.identifiable:
+            ax.errorbar([100 * c.change], [yi], xerr=[[100 * (c.change - c.lower)], [100 * (c.upper - c.change)]],
+                        fmt="o", color=colour, capsize=4)
+        else:
+            ax.plot([0.0], [yi], "x", color=colour)
+    ax.axvline(0.0, color="black", lw=0.8)
+    ax.set_yticks(y, [c.name + ("" if c.identifiable else " (not identifiable)") for c in rows], fontsize=8)
+    ax.set_xlabel(f"change from the golden part [%] ({result.level:.0%} simultaneous intervals)")
+    ax.grid(axis="x", alpha=0.3)
+    ax.set_title("Which parameters moved (red: moved; blue: within the interval)", fontsize=9)
+    return write(fig, path)
+
+
+def psd_figure(result, *, ax=None, path=None):
+    """Rod-acceleration PSD of the golden part and the production part (measured), the golden
+    calibration and the fitted part, over the band of the residual."""
+    fig, ax = figure_axes(ax, 7.5, 4.2)
+    for fit, colour in ((result.golden, "tab:blue"), (result.part, "tab:red")):
+        for k, s in enumerate(fit.spectra):
+            tag = f" (test {k + 1})" if len(fit.spectra) > 1 else ""
+            ax.semilogy(s["frequency"], s["measured"], color=colour, lw=0.8, alpha=0.6,
+                        label=f"{fit.label} measured{tag}")
+            ax.semilogy(s["frequency"], s["estimate"], color=colour, lw=1.4, ls="--",
+                        label=f"{fit.label} fitted{tag}")
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("rod acceleration PSD [(m/s²)²/Hz]")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize="small")
+    ax.set_title("Golden vs production part: measured and fitted PSD", fontsize=9)
+    return write(fig, path)
+
+
+def fv_figure(result, *, ax=None, path=None):
+    """Peak F–v curves of the golden part's and the fitted production part's models."""
+    fig, ax = figure_axes(ax, 7.5, 4.2)
+    for (label, fv), colour in zip(result.fv.items(), ("tab:blue", "tab:red", "tab:green")):
+        for direction, marker in (("rebound", "o"), ("compression", "s")):
+            v, f = np.asarray(fv[f"{direction}_velocity"]), np.asarray(fv[f"{direction}_force"])
+            order = np.argsort(np.abs(v))
+            ax.plot(v[order], f[order], marker=marker, color=colour, label=f"{label} {direction}")
+    ax.axhline(0.0, color="black", lw=0.6)
+    ax.axvline(0.0, color="black", lw=0.6)
+    ax.set_xlabel("peak velocity [m/s] (rebound positive)")
+    ax.set_ylabel("peak force [N] (rebound positive)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize="small")
+    ax.set_title("F-v of the golden and the fitted production part (model)", fontsize=9)
+    return write(fig, path)
+
+
+def diagnosis_figures(result, directory, *, dpi: int = 120) -> list[Path]:
+    """Write ``diagnosis_changes.png``, ``diagnosis_psd.png`` and (with F–v) ``diagnosis_fv.png``."""
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    makers = [("changes", changes_figure), ("psd", psd_figure)] + ([("fv", fv_figure)] if result.fv else [])
+    paths = []
+    for name, make in makers:
+        path = directory / f"diagnosis_{name}.png"
+        save_figure_file(make(result), path, dpi=dpi)
+        paths.append(path)
+    return paths
+
+
+__all__ = ["changes_figure", "diagnosis_figures", "fv_figure", "psd_figure"]

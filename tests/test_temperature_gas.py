@@ -212,3 +212,18 @@ def test_a_condition_needs_the_physics_switched_on():
         dl.simulate(dl.replace(P, {"test.duration": 0.2}), condition=initial_condition(ON))
     with pytest.raises(dl.InputError, match="must be a DamperCondition"):
         dl.simulate(dl.replace(ON, {"test.duration": 0.2}), condition={"temperature": 300.0})
+
+
+@pytest.mark.parametrize("zeta", [3e-7, 1e-6, 1e-5, 6.8e-5, 1e-3])
+def test_pressure_inversion_of_aerated_oil_from_the_near_oil_start(zeta):
+    """physics.fluid: the start used where released gas matters (s > 0.1) still inverts to round-off."""
+    from damperlab.physics.fluid import TANGENT_START, emulsion_specific_volume, solve_volume_pressure
+    rho, k, p0, rt_m = 850.0, 1.6e9, 1e5, 8.314 * 309.0 / 0.028
+    x_g = zeta / (1 + zeta)
+    used = 0
+    for p in (3e4, 2e5, 5e5, 1.5e6, 1e7, 5e7):
+        v = emulsion_specific_volume(p, rho, k, p0, x_g, rt_m)
+        p_oil = p0 - k * math.log(v * rho / (1 - x_g))
+        used += x_g * rt_m * k / v > TANGENT_START * p_oil ** 2
+        assert solve_volume_pressure(v, (1 - x_g) / rho, x_g * rt_m, p0, k) == pytest.approx(p, rel=1e-11)
+    assert used >= 1  # the new start is exercised at every gas fraction

@@ -78,6 +78,50 @@ def effective_bulk_modulus(p, rho0, bulk_modulus, p0, gas_fraction, rt_over_m):
     return (v_oil + v_gas) / (v_oil / bulk_modulus + v_gas / p)
 
 
+TANGENT_START = 0.1  # s = g·K/(V·p_oil²) above which a chamber's inversion starts from the near-oil root
+TANGENT_SPAN = 0.01  # gas-dominated: the near-oil start where it lies within this share of K of p_oil
+
+
+@jit
+def _newton_from_below(p, p_oil, volume, gas_term, inv_k):
+    """Newton in p on volume·exp(−(p − p_oil)/K) + gas_term/p = volume from a lower bound ``p``."""
+    for _ in range(100):
+        e = volume * _exp((p_oil - p) * inv_k)
+        step = p * (e * p + gas_term - volume * p) / (-e * p * p * inv_k - gas_term)
+        p -= step
+        if abs(step) <= 1e-7 * p:  # quadratic convergence: the error left is below 1e-14·p
+            break
+    return p
+
+
+@jit
+def _shift(p_oil, c):
+    """δ > 0 solving δ² + p_oil·δ = c (c > 0), without cancellation."""
+    root = math.sqrt(p_oil * p_oil + 4.0 * c)
+    return 2.0 * c / (p_oil + root) if p_oil > 0.0 else 0.5 * (root - p_oil)
+
+
+@jit
+def _near_oil(p_oil, tangent, volume, gas_term, inv_k):
+    """Newton in p from the near-oil start p_oil + δ (see :func:`solve_volume_pressure`).
+
+    δ solves δ² + p_oil·δ = g·K/V + δ₁²(p_oil + δ₁)/(2K), the equation with the oil term to
+    second order in δ/K, its cubic term taken at the tangent root δ₁; the exponential is
+    taken once at the start and relative to it in the steps (a polynomial, :func:`_exp`).
+    """
+    d1 = _shift(p_oil, tangent)
+    p_start = p_oil + _shift(p_oil, tangent + 0.5 * d1 * d1 * (p_oil + d1) * inv_k)
+    e_start = volume * math.exp((p_oil - p_start) * inv_k)
+    p = p_start
+    for _ in range(100):
+        e = e_start * _exp((p_start - p) * inv_k)
+        step = p * (e * p + gas_term - volume * p) / (-e * p * p * inv_k - gas_term)
+        p -= step
+        if abs(step) <= 1e-7 * p:
+            break
+    return p
+
+
 @jit
 def solve_volume_pressure(volume, oil_term, gas_term, p0, bulk_modulus):
     """Pressure p [Pa] solving ``oil_term·exp(−(p − p0)/K) + gas_term/p = volume``.
@@ -91,24 +135,32 @@ def solve_volume_pressure(volume, oil_term, gas_term, p0, bulk_modulus):
     |h''/h'| <= 2/p (2/u), so below 1e-14 of the value. The exponential is evaluated
     relative to the starting point, where it is known, so that the small steps of the
     iteration need only a polynomial (:func:`_exp`): this law is the costliest of the model.
+
+    Where the free gas matters beside the oil (a chamber of aerated oil: s = g·K/(V·p_oil²) >
+    :data:`TANGENT_START`, or gas-dominated with p − p_oil < :data:`TANGENT_SPAN`·K) Newton in p
+    starts instead near the root of the equation with the oil term expanded about p_oil to
+    second order (:func:`_near_oil`), off by about (δ/K)²·δ, δ = p − p_oil: one or two steps
+    instead of three to thirteen from the starts above (measured on the gas a run releases,
+    ζ ≈ 1e-5). A step of Newton on a convex decreasing function lands at or below the root,
+    so it converges from either side. The paper's oil (ζ = 1e-8: s < 0.007 on its test) keeps
+    the starts above, step for step.
     """
     ratio = volume / oil_term
     if gas_term <= 0.0:
         return p0 - bulk_modulus * _log(ratio)
     inv_k = 1.0 / bulk_modulus
     p_oil = p0 - bulk_modulus * _log(ratio) if ratio > 0.0 else -1.0
+    tangent = gas_term * bulk_modulus / volume  # g·K/V [Pa^2]: δ of the tangent start solves δ² + p_oil·δ = this
     if p_oil * volume > gas_term:  # p_oil above the gas-alone pressure gas_term/volume
         # oil-dominated: Newton in p from the lower bound p_oil, where the oil term equals the
         # volume, so that there oil_term·exp(−(p − p0)/K) = volume·exp(−(p − p_oil)/K);
         # each step h/h' is written with a single division
+        if tangent > TANGENT_START * p_oil * p_oil:  # aerated: the gas term matters
+            return _near_oil(p_oil, tangent, volume, gas_term, inv_k)
         p = p_oil + gas_term * p_oil / (volume * p_oil * p_oil * inv_k + gas_term)
-        for _ in range(100):
-            e = volume * _exp((p_oil - p) * inv_k)
-            step = p * (e * p + gas_term - volume * p) / (-e * p * p * inv_k - gas_term)
-            p -= step
-            if abs(step) <= 1e-7 * p:  # quadratic convergence: the error left is below 1e-14·p
-                break
-        return p
+        return _newton_from_below(p, p_oil, volume, gas_term, inv_k)
+    if ratio > 0.0 and _shift(p_oil, tangent) < TANGENT_SPAN * bulk_modulus:  # gas-dominated beside oil near p_oil
+        return _near_oil(p_oil, tangent, volume, gas_term, inv_k)
     # gas-dominated: Newton in u = 1/p, where the left side is concave and increasing, so it
     # converges from either side (monotonically after the first step); written in p, one
     # division per step. It starts from the gas filling what the oil leaves at p_ref, the

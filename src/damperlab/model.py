@@ -22,11 +22,12 @@ from . import damper, rig
 from .damper import VALVE_NAMES
 from .drives import command_at
 from .errors import ParameterError
-from .parameters import Parameters, ParametricValve, derive
+from .parameters import Parameters, derive
 from .physics._jit import jit
 from .physics.fluid import emulsion_specific_volume
 from .physics.friction import tanh_friction
-from .physics.valves import pair_is_monotone, parametric_points, table_arrays
+from .physics.valves import pair_is_monotone, table_arrays
+from .valves import valve_points
 
 STATES = ("rod_displacement", "rod_velocity", "tube_displacement", "tube_velocity", "rebound_mass",
           "compression_mass", "actuator_pressure_a", "actuator_pressure_b", "spool_position", "spool_velocity",
@@ -119,14 +120,7 @@ def compile_parameters(params: Parameters) -> CompiledModel:
     constants = np.array([values[name] for name in CONSTANTS], dtype=float)
     tables = []
     for name in VALVE_NAMES:
-        valve = getattr(dm.valves, name)
-        if isinstance(valve, ParametricValve):
-            dp, q = parametric_points(valve.bleed_area, valve.discharge_coefficient, valve.crack_pressure,
-                                      valve.disc_area_gradient, valve.max_disc_area, valve.laminar_pressure,
-                                      valve.max_pressure, fl.reference_density)
-        else:
-            dp, q = valve.delta_p, valve.flow
-        tables.append(table_arrays(dp, q))
+        tables.append(table_arrays(*valve_points(getattr(dm.valves, name), fl.reference_density)))
     n_max = max(len(t[0]) for t in tables)
     tx, ty, td = (np.zeros((5, n_max)) for _ in range(3))
     tn = np.zeros(5, dtype=np.int64)

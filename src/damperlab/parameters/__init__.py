@@ -3,10 +3,10 @@
 from .derived import DerivedQuantities, derive
 from .io import (default_parameters, field_info, flatten, load_parameters, parameter_hash,
                  parameters_from_dict, read_valve_csv, replace, save_parameters, to_dict, to_toml)
-from .schema import (Actuator, Controller, Damper, Fluid, Friction, Geometry, Parameters, ParametricValve,
+from .schema import (Actuator, Controller, Damper, DiscValve, Fluid, Friction, Geometry, Parameters, ParametricValve,
                      Rig, ServoValve, Test, Topmount, Valves, ValveTable)
 
 __all__ = ["Actuator", "Controller", "Damper", "DerivedQuantities", "Fluid", "Friction", "Geometry", "Parameters",
-           "ParametricValve", "Rig", "ServoValve", "Test", "Topmount", "ValveTable", "Valves", "default_parameters",
+           "ParametricValve", "DiscValve", "Rig", "ServoValve", "Test", "Topmount", "ValveTable", "Valves", "default_parameters",
            "derive", "field_info", "flatten", "load_parameters", "parameter_hash", "parameters_from_dict",
            "read_valve_csv", "replace", "save_parameters", "to_dict", "to_toml"]

@@ -27,7 +27,7 @@ from .._files import write_text
 from ..errors import InputError, ParameterError
 from .derived import derive
 from .quantities import to_si
-from .schema import (MAX_NAME_LENGTH, MAX_SOURCE_LENGTH, RANGES, Damper, ParametricValve, Parameters, ValveTable,
+from .schema import (MAX_NAME_LENGTH, MAX_SOURCE_LENGTH, RANGES, Damper, DiscValve, ParametricValve, Parameters, ValveTable,
                      Valves, check_text)
 from .valve_io import VALVE_EDGE_KEYS as _VALVE_EDGE_KEYS
 from .valve_io import VALVE_KINDS as _VALVE_KINDS
@@ -95,7 +95,8 @@ def field_info(path: str) -> dict[str, Any]:
     parts = path.split(".")
     for i, part in enumerate(parts):
         if _is_valve(cls):
-            cls = ValveTable if part in {f.name for f in dataclasses.fields(ValveTable)} else ParametricValve
+            cls = next((k for k in (ValveTable, ParametricValve, DiscValve)
+                        if part in {f.name for f in dataclasses.fields(k)}), ValveTable)
         if not _is_section(cls):
             raise ParameterError(f"{'.'.join(parts[:i])} is a value, not a section: {path!r} is not a parameter")
         fmap = {f.name: f for f in dataclasses.fields(cls)}
@@ -128,9 +129,12 @@ def _build(cls: type, data: Mapping[str, Any], path: str, origin: str) -> Any:
         if key not in names:
             raise ParameterError(f"{origin}: " + _unknown(f"{path}{key}", key, names))
     kwargs: dict[str, Any] = {}
+    optional = ({f.name for f in dataclasses.fields(cls)
+                 if f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING}
+                if cls is DiscValve else set())  # a disc valve's defaulted fields are sourced in the schema
     for name in names:
         if name not in data:
-            if name in ("kind", "flow_scale", "laminar_share"):
+            if name in ("kind", "flow_scale", "laminar_share") or name in optional:
                 continue
             raise ParameterError(f"{origin}: missing parameter {path}{name}")
         value, tp = data[name], types[name]
@@ -210,8 +214,10 @@ def _merge(base: dict[str, Any], update: Mapping[str, Any], path: str, origin: s
             raise ParameterError(f"{origin}: " + _unknown(full, key, list(base)))
         if isinstance(base[key], dict) and isinstance(value, Mapping):
             is_valve = full.startswith("damper.valves.") and full.count(".") == 2
-            if is_valve and (set(value) - {"flow_scale", "laminar_share"}):
-                out[key] = dict(value)  # a new characteristic replaces the old one whole
+            whole = is_valve and (value.get("kind", base[key].get("kind")) != base[key].get("kind")
+                                  or bool({"delta_p", "flow", "csv"} & set(value)) or bool(set(value) - set(base[key])))
+            if whole:
+                out[key] = dict(value)  # a new characteristic (another kind, table or fields) replaces the old whole
             else:
                 out[key] = _merge(base[key], value, full + ".", origin)
         else:

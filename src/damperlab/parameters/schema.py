@@ -33,6 +33,24 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "ParametricValve.laminar_pressure": (1.0, 1e7, "1 Pa to 100 bar"),
     "ParametricValve.max_pressure": (1e3, 1e9, "the tabulation spans 10 mbar to 10 kbar"),
     "ParametricValve.flow_scale": (1e-3, 1e3, "as for a valve table"),
+    "DiscValve.bleed_area": (1e-12, 1e-3, "a 1 um^2 leak (a check valve) up to a 36 mm hole"),
+    "DiscValve.bleed_discharge_coefficient": (0.05, 1.0, "long viscous passages ~0.1, an ideal orifice 1"),
+    "DiscValve.port_area": (1e-9, 1e-2, "0.001 mm^2 to 100 cm^2 of ports under the disc"),
+    "DiscValve.discharge_coefficient": (0.05, 1.0, "long viscous passages ~0.1, an ideal orifice 1"),
+    "DiscValve.seat_radius": (1e-4, 0.1, "0.1 mm to a 200 mm seat"),
+    "DiscValve.clamp_radius": (0.0, 0.1, "below the seat radius"),
+    "DiscValve.pressure_area": (1e-8, 1e-2, "0.01 mm^2 to 100 cm^2 under pressure"),
+    "DiscValve.max_lift": (1e-7, 0.02, "0.1 um to 20 mm of disc travel"),
+    "DiscValve.preload_deflection": (0.0, 0.02, "no preload to 20 mm of spring compression"),
+    "DiscValve.spring_stiffness": (0.0, 1e9, "none (shims only) to a very stiff spring"),
+    "DiscValve.shim_diameters": (1e-4, 0.2, "0.1 mm to 200 mm shims"),
+    "DiscValve.shim_thicknesses": (1e-6, 0.01, "1 um to 10 mm leaves"),
+    "DiscValve.youngs_modulus": (1e9, 1e12, "polymers to carbides; spring steel 2.06e11 Pa"),
+    "DiscValve.poisson_ratio": (0.0, 0.5, "the physical range of an isotropic solid"),
+    "DiscValve.laminar_pressure": (1.0, 1e7, "1 Pa to 100 bar"),
+    "DiscValve.max_pressure": (1e3, 1e9, "the tabulation spans 10 mbar to 10 kbar"),
+    "DiscValve.flow_scale": (1e-3, 1e3, "as for a valve table"),
+    "DiscValve.laminar_share": (0.0, 1.0, "a share of the flow at the reference temperature"),
     "Valves.smoothing_pressure": (1.0, 1e6, "1 Pa to 10 bar; docs/model.md uses 1-2 kPa"),
     "Fluid.bulk_modulus": (1e8, 1e10, "oils 1-2 GPa; 0.1-10 GPa spans every liquid"),
     "Fluid.reference_density": (500.0, 2000.0, "hydraulic liquids are 800-1100 kg/m^3"),
@@ -236,7 +254,70 @@ class ParametricValve(Section):
     kind: str = "parametric"
 
 
-Valve = ValveTable | ParametricValve
+@dataclass(frozen=True)
+class DiscValve(Section):
+    """Bleed orifice in parallel with a preloaded deflecting disc (shim stack and/or spring) over ports.
+
+    Physical law of :mod:`damperlab.physics.discvalve` (docs/model.md, "Physical valves"): the
+    disc lifts by (Δp·A_p − k·δ0)/k up to ``max_lift``, k being the shim stack's stiffness at
+    the seat (annular-plate estimate from the shims) plus ``spring_stiffness``; the lift opens a
+    curtain 2π·r_seat·h in series with the ports. The law is tabulated up to ``max_pressure``
+    and handled as a :class:`ValveTable` by the model. A check valve is a DiscValve with no
+    shims, a light spring and a tiny bleed (its leak).
+    """
+
+    bleed_area: float = quantity("m^2", "area of the always-open bleed orifice (or a check valve's leak)")
+    port_area: float = quantity("m^2", "flow area of the ports under the disc")
+    seat_radius: float = quantity("m", "radius of the seat land where the disc lifts")
+    pressure_area: float = quantity("m^2", "area of the disc on which the pressure drop acts")
+    max_lift: float = quantity("m", "disc travel to its stop")
+    clamp_radius: float = quantity("m", "radius at which the shim stack is clamped", default=0.0)
+    preload_deflection: float = quantity("m", "deflection preloading the disc when shut (dish, spacer, spring)",
+                                         default=0.0)
+    spring_stiffness: float = quantity("N/m", "stiffness of a coil spring on the disc (added to the shims')",
+                                       default=0.0)
+    shim_diameters: tuple[float, ...] = field(default=(), metadata={"unit_array": "m",
+                                                                    "doc": "outer diameters of the shims"})
+    shim_thicknesses: tuple[float, ...] = field(default=(), metadata={"unit_array": "m",
+                                                                      "doc": "thicknesses of the shims"})
+    youngs_modulus: float = quantity("Pa", "Young's modulus of the shims", default=2.06e11)
+    poisson_ratio: float = quantity("-", "Poisson's ratio of the shims", default=0.3)
+    bleed_discharge_coefficient: float = quantity("-", "discharge coefficient of the bleed", default=0.61)
+    discharge_coefficient: float = quantity("-", "discharge coefficient of the disc opening and ports", default=0.61)
+    laminar_pressure: float = quantity("Pa", "pressure drop of the laminar-turbulent transition", default=5e4)
+    max_pressure: float = quantity("Pa", "largest pressure drop of the tabulation", default=3e7)
+    flow_scale: float = quantity("-", "multiplier of the flow at a given pressure drop", default=1.0)
+    laminar_share: float = quantity("-", "viscous share of the flow at the reference temperature (thermal model)",
+                                    default=0.3)
+    kind: str = "disc"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        shims = []
+        for name in ("shim_diameters", "shim_thicknesses"):
+            values = getattr(self, name)
+            if isinstance(values, (str, bytes, Mapping)) or not hasattr(values, "__len__"):
+                raise ParameterError(f"{name}: expected a list of numbers [m], got {values!r:.60}")
+            if len(values) > 100:
+                raise ParameterError(f"{name}: {len(values)} shims, at most 100 allowed")
+            rng = plausible_range(DiscValve, name)
+            values = tuple(check_number(f"{name}[{i}]", v, "m", rng) for i, v in enumerate(values))
+            object.__setattr__(self, name, values)
+            shims.append(values)
+        if len(shims[0]) != len(shims[1]):
+            raise ParameterError(f"shim_diameters has {len(shims[0])} shims but shim_thicknesses has {len(shims[1])}")
+        if not self.clamp_radius < self.seat_radius:
+            raise ParameterError(f"clamp_radius = {self.clamp_radius!r} m: must be below seat_radius = "
+                                 f"{self.seat_radius!r} m")
+        for i, d in enumerate(shims[0]):
+            if not 0.5 * d > self.clamp_radius:
+                raise ParameterError(f"shim_diameters[{i}] = {d!r} m: a shim must reach beyond the clamp radius "
+                                     f"{self.clamp_radius!r} m")
+        if not shims[0] and self.spring_stiffness <= 0.0:
+            raise ParameterError("spring_stiffness = 0 and no shims: the disc needs shims or a spring to close it")
+
+
+Valve = ValveTable | ParametricValve | DiscValve
 
 
 @dataclass(frozen=True)

@@ -12,9 +12,9 @@ from typing import Any
 from .. import units
 from ..errors import InputError, ParameterError
 from .quantities import as_float
-from .schema import ParametricValve, ValveTable
+from .schema import DiscValve, ParametricValve, ValveTable
 
-VALVE_KINDS = {"table": ValveTable, "parametric": ParametricValve}
+VALVE_KINDS = {"table": ValveTable, "parametric": ParametricValve, "disc": DiscValve}
 VALVE_EDGE_KEYS = {"pressure_unit", "flow_unit", "csv"}
 MAX_CSV_BYTES = 4 * 2 ** 20  # 10,000 points (MAX_VALVE_POINTS) of two numbers are well under 1 MB
 

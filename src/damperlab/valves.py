@@ -1,0 +1,249 @@
+"""Valve characteristics of every kind, and the nearest physical valve to a table.
+
+A valve section of a parameter set is a measured :class:`~damperlab.parameters.ValveTable`,
+the older bleed + disc-area :class:`~damperlab.parameters.ParametricValve`, or a physical
+:class:`~damperlab.parameters.DiscValve` (bleed orifice + preloaded shim stack over ports,
+:mod:`damperlab.physics.discvalve`). The model runs every kind as a table of points
+(:func:`valve_points`); :func:`fit_disc_valve` goes the other way and finds the disc valve
+closest to a table, and :func:`physical_valves` converts a whole parameter set.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from .errors import InputError, ParameterError
+from .parameters import DiscValve, Parameters, ParametricValve, ValveTable, replace
+from .parameters.schema import RANGES
+from .physics import discvalve as law
+from .physics.valves import parametric_points
+
+FIT_VALVES = ("piston_rebound", "piston_compression", "base_compression", "base_intake")
+
+
+def stiffness(valve: DiscValve) -> float:
+    """Closing stiffness of the disc at the seat [N/m]: shim stack plus spring."""
+    return valve.spring_stiffness + law.stack_stiffness(valve.clamp_radius, valve.seat_radius, valve.shim_diameters,
+                                                        valve.shim_thicknesses, valve.youngs_modulus,
+                                                        valve.poisson_ratio)
+
+
+def preload_force(valve: DiscValve) -> float:
+    """Force holding the disc shut [N] (stiffness × preload deflection)."""
+    return stiffness(valve) * valve.preload_deflection
+
+
+def cracking_pressure(valve: DiscValve) -> float:
+    """Pressure drop at which the disc lifts [Pa]."""
+    return preload_force(valve) / valve.pressure_area
+
+
+def stop_pressure(valve: DiscValve) -> float:
+    """Pressure drop at which the disc reaches its stop [Pa]."""
+    return (preload_force(valve) + stiffness(valve) * valve.max_lift) / valve.pressure_area
+
+
+def disc_valve_flow(valve: DiscValve, delta_p, density: float) -> np.ndarray:
+    """Flow [m^3/s] of a disc valve at pressure drops ``delta_p`` >= 0 [Pa] (before ``flow_scale``).
+
+    ``density`` [kg/m^3] is the oil's (the model uses ``damper.fluid.reference_density``).
+    """
+    return law.disc_flow(delta_p, bleed_area=valve.bleed_area,
+                         bleed_discharge_coefficient=valve.bleed_discharge_coefficient, port_area=valve.port_area,
+                         discharge_coefficient=valve.discharge_coefficient, seat_radius=valve.seat_radius,
+                         pressure_area=valve.pressure_area, preload_force=preload_force(valve),
+                         stiffness=stiffness(valve), max_lift=valve.max_lift,
+                         laminar_pressure=valve.laminar_pressure, density=density)
+
+
+def valve_points(valve, density: float) -> tuple[np.ndarray, np.ndarray]:
+    """Tabulated characteristic (Δp [Pa], q [m^3/s]) of a valve of any kind, before ``flow_scale``."""
+    if isinstance(valve, ValveTable):
+        return np.asarray(valve.delta_p), np.asarray(valve.flow)
+    if isinstance(valve, ParametricValve):
+        return parametric_points(valve.bleed_area, valve.discharge_coefficient, valve.crack_pressure,
+                                 valve.disc_area_gradient, valve.max_disc_area, valve.laminar_pressure,
+                                 valve.max_pressure, density)
+    dp = law.tabulation_pressures(cracking_pressure(valve), stop_pressure(valve), valve.max_pressure,
+                                  valve.laminar_pressure)
+    return dp, disc_valve_flow(valve, dp, density)
+
+
+def valve_flow(valve, delta_p, density: float) -> np.ndarray:
+    """Flow [m^3/s] of a valve of any kind at ``delta_p`` >= 0 [Pa], with its ``flow_scale``.
+
+    Disc valves by their law; tables (and parametric valves) by the model's monotone cubic
+    through their points, continued linearly (:func:`damperlab.physics.valves.table_flow`).
+    """
+    from .physics.valves import table_arrays, table_flow
+
+    dp = np.atleast_1d(np.asarray(delta_p, dtype=float))
+    if isinstance(valve, DiscValve):
+        return valve.flow_scale * disc_valve_flow(valve, dp, density)
+    x, y, d = table_arrays(*valve_points(valve, density))
+    xs, ys, ds = x[None, :], y[None, :], d[None, :]
+    return valve.flow_scale * np.array([table_flow(v, xs, ys, ds, 0, len(x)) for v in dp])
+
+
+# --------------------------------------------------------------------------- nearest physical valve
+
+@dataclass(frozen=True)
+class DiscValveFit:
+    """The disc valve nearest to a table, and how near.
+
+    Attributes
+    ----------
+    valve : DiscValve
+        The fitted valve (``flow_scale`` and ``laminar_share`` of the table kept).
+    free : tuple of str
+        The fitted quantities.
+    max_error, rms_error : float
+        Largest and rms relative flow error over the table's points above zero [-].
+    errors : ndarray
+        Relative flow error at each table point above zero [-].
+    success : bool
+        True when the optimiser converged.
+    """
+
+    valve: DiscValve
+    free: tuple[str, ...]
+    max_error: float
+    rms_error: float
+    errors: np.ndarray
+    success: bool
+
+    def summary(self) -> str:
+        """One line: the fit's error and the valve's cracking pressure."""
+        return (f"disc valve fit: max flow error {100 * self.max_error:.2f} %, rms {100 * self.rms_error:.2f} % "
+                f"(free {', '.join(self.free)}); cracking at {cracking_pressure(self.valve) / 1e5:.2f} bar")
+
+
+CRACK_SHARES = (0.05, 0.15, 0.3, 0.5)  # starts of the table fit, as shares of the table's last pressure
+FIT_FREE = ("bleed_area", "port_area", "preload_deflection", "max_lift", "shim_thickness")
+
+
+def template_for(table: ValveTable, density: float, crack_share: float = 0.3) -> DiscValve:
+    """A starting disc valve for a table: bleed from its first point, ports from its last [J].
+
+    Geometry of a passenger-car valve (judgement): clamp radius 4 mm, seat 10 mm, pressure
+    area 1.5 cm², three 22 mm steel shims; the bleed passes the first point's flow and the
+    ports the last point's as orifices with Cd 0.61; cracking at ``crack_share`` of the
+    table's last pressure.
+    """
+    dp, q = np.asarray(table.delta_p), np.asarray(table.flow)
+    c = 0.61 * math.sqrt(2.0 / density)
+    bleed = float(np.clip(q[1] / (c * math.sqrt(dp[1])), 1e-11, 1e-4))
+    port = float(np.clip(q[-1] / (c * math.sqrt(dp[-1])), 2e-9, 5e-3))
+    base = DiscValve(bleed_area=bleed, port_area=2.0 * port, seat_radius=0.010, clamp_radius=0.004,
+                     pressure_area=1.5e-4, max_lift=1e-3, shim_diameters=(0.022, 0.022, 0.022),
+                     shim_thicknesses=(0.2e-3, 0.2e-3, 0.2e-3), laminar_pressure=5e4,
+                     max_pressure=float(max(3e7, 4 * dp[-1])), flow_scale=table.flow_scale,
+                     laminar_share=table.laminar_share)
+    k = stiffness(base)
+    crack = crack_share * dp[-1]
+    return dataclasses.replace(base, preload_deflection=float(np.clip(crack * base.pressure_area / k, 0.0, 0.019)))
+
+
+def _fit_bounds(template: DiscValve, name: str) -> tuple[float, float]:
+    """Bounds of a fitted quantity [J]: physical sizes of a damper valve, within the schema's ranges."""
+    if name == "shim_thickness":
+        return 0.2, 5.0  # stiffness 1/125 to 125 times the template's
+    lo, hi, _ = RANGES[f"DiscValve.{name}"]
+    physical = {"bleed_area": (1e-11, 1e-4), "port_area": (1e-8, template.pressure_area),
+                "preload_deflection": (1e-9, 5e-3), "max_lift": (1e-5, 3e-3)}.get(name, (lo, hi))
+    return max(lo, physical[0]), min(hi, physical[1])
+
+
+def _with(template: DiscValve, names, values) -> DiscValve:
+    changes = {}
+    for name, v in zip(names, values):
+        if name == "shim_thickness":
+            changes["shim_thicknesses"] = tuple(t * v for t in template.shim_thicknesses)
+        else:
+            changes[name] = v
+    return dataclasses.replace(template, **changes)
+
+
+def fit_disc_valve(table: ValveTable, density: float, template: DiscValve | None = None,
+                   free=FIT_FREE) -> DiscValveFit:
+    """The disc valve whose law comes closest to a table's points (least squares on log flow).
+
+    Parameters
+    ----------
+    table : ValveTable
+        Measured characteristic.
+    density : float
+        Oil density [kg/m^3] the law is evaluated at.
+    template : DiscValve, optional
+        Starting valve; its fields not in ``free`` are kept (default :func:`template_for`).
+    free : sequence of str
+        Fields of the template to fit; ``"shim_thickness"`` scales every shim's thickness by
+        one factor (stiffness ∝ t³).
+    """
+    if not isinstance(table, ValveTable):
+        raise InputError(f"fit_disc_valve: expected a ValveTable, got {type(table).__name__}")
+    free = tuple(free)
+    if template is None:  # several starts: the cracking pressure decides which basin the fit ends in
+        fits = [fit_disc_valve(table, density, template_for(table, density, share), free)
+                for share in CRACK_SHARES]
+        return min(fits, key=lambda f: (f.rms_error, f.max_error))
+    if not free:
+        raise InputError("fit_disc_valve: no free quantity")
+    for name in free:
+        if name != "shim_thickness" and name not in {f.name for f in dataclasses.fields(DiscValve)}:
+            raise InputError(f"fit_disc_valve: {name!r} is not a DiscValve field (free: {', '.join(FIT_FREE)})")
+    if "shim_thickness" in free and not template.shim_thicknesses:
+        raise InputError("fit_disc_valve: 'shim_thickness' is free but the template has no shims")
+    dp, q = np.asarray(table.delta_p)[1:], np.asarray(table.flow)[1:]
+    start = np.array([1.0 if n == "shim_thickness" else getattr(template, n) for n in free], dtype=float)
+    lower, upper = [], []
+    for name in free:
+        lo, hi = _fit_bounds(template, name)
+        lower.append(lo), upper.append(hi)
+    start = np.maximum(start, np.asarray(lower) * 10.0, where=start <= 0, out=start.copy())
+    start = np.clip(start, 1e-30, None)  # fitted on a log scale: a zero preload starts just above zero
+
+    def values(u):
+        return start * np.exp(u)
+
+    def residual(u):
+        try:
+            flow = disc_valve_flow(_with(template, free, values(u)), dp, density)
+        except ParameterError:
+            return np.full(len(dp), 10.0)
+        return np.log(np.maximum(flow, 1e-30) / q)
+
+    bounds_lo = np.log(np.maximum(lower, start * 1e-6) / start)
+    bounds_hi = np.log(np.asarray(upper) / start)
+    u0 = np.zeros(len(free))
+    sol = least_squares(residual, np.clip(u0, bounds_lo + 1e-9, bounds_hi - 1e-9), bounds=(bounds_lo, bounds_hi),
+                        method="trf", x_scale=1.0, diff_step=1e-4, max_nfev=400 * len(free))
+    valve = _with(template, free, values(sol.x))
+    err = disc_valve_flow(valve, dp, density) / q - 1.0
+    return DiscValveFit(valve, free, float(np.max(np.abs(err))), float(np.sqrt(np.mean(err ** 2))), err,
+                        bool(sol.success))
+
+
+def physical_valves(params: Parameters, valves=FIT_VALVES) -> tuple[Parameters, dict[str, DiscValveFit]]:
+    """The parameter set with each named table valve replaced by its nearest :class:`DiscValve`.
+
+    Returns the new set and the fit of each converted valve (see :class:`DiscValveFit`).
+    """
+    density = params.damper.fluid.reference_density
+    fits, updates = {}, {}
+    for name in valves:
+        valve = getattr(params.damper.valves, name)
+        if isinstance(valve, DiscValve):
+            continue
+        if not isinstance(valve, ValveTable):
+            raise InputError(f"damper.valves.{name}: a {valve.kind} valve cannot be converted (tables only)")
+        fit = fit_disc_valve(valve, density)
+        fits[name] = fit
+        updates[f"damper.valves.{name}"] = fit.valve
+    source = "damperlab.valves.physical_valves: nearest disc valve to the table"
+    return (replace(params, updates, source=source) if updates else params), fits

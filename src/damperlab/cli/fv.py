@@ -1,21 +1,26 @@
 """``damperlab fv``: force–velocity characterisation (model or dyno file) and fit to a target F–v.
 
 Without ``--measurement`` the model runs the F–v programme (``--programme``, default preset
-``default``) on the virtual tester; with it, each file gives one measured point. ``--target``
-(a specification CSV/TOML or a saved ``fv.json``) or ``--fit`` (the measured F–v as target)
-calibrates the valve flow scales (``--free``) to it. Writes ``fv.json``, ``fv.nc``,
-``fv_points.csv``, ``fv_loops.csv``, figures, and with a fit ``fit.json``, ``fit_points.csv``,
-``fv_fitted.*`` and ``fitted_parameters.toml`` to ``--out``.
+``default``; ``--velocities`` replaces its ladder) on the virtual tester; with it, each file
+gives one measured point. ``--target`` (a specification CSV/TOML or a saved ``fv.json``) or
+``--fit`` (the measured F–v as target) fits any scalar parameters (``--free``: valve-law fields,
+flow scales, gas pressure, friction, with optional bounds) to it, as total or damping force
+(``--force-kind``). Writes ``fv.json``, ``fv.nc``, ``fv_points.csv``, ``fv_loops.csv``, figures,
+and with a fit ``fit.json``, ``fit_points.csv``, ``fv_fitted.*`` and ``fitted_parameters.toml``
+to ``--out``. Exit code 1 when the fit is not "fitted" (solver converged and every point inside
+the band); the files are written all the same.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 
 from ..errors import InputError
-from ..fv import (CONVENTIONS, PRESETS, REBOUND_POSITIVE, FVTarget, fit_fv, fv_from_measurement, fv_from_model,
-                  load_programme, load_target)
-from ..fv.fit import ALIASES, DEFAULT_FREE
+from ..fv import (CONVENTIONS, FORCE_KINDS, PRESETS, REBOUND_POSITIVE, FVResult, FVTarget, damping_target, fit_fv,
+                  fv_from_measurement, fv_from_model, load_programme, load_target)
+from ..fv.fit_parameters import ALIASES, DEFAULT_FREE, parse_free
 from ..parameters import save_parameters
 from ._common import (add_measurement_options, add_parameter_options, output_dir, parameters_from_args,
                       progress_bar, read_measurement_from_args)
@@ -31,10 +36,21 @@ def register(subparsers) -> None:
     parser.add_argument("--programme", metavar="FILE|PRESET",
                         help=f"F-v programme TOML or preset ({', '.join(PRESETS)}); default 'default' "
                              "('quick' at the target's velocities when fitting)")
+    parser.add_argument("--velocities", metavar="V1,V2,...",
+                        help="nominal peak stroke velocities of the ladder [m/s], comma-separated, replacing the "
+                             "programme's (its amplitude kept); also the fit's ladder")
     parser.add_argument("--target", metavar="FILE", help="target F-v: specification .csv/.toml or saved fv .json/.nc")
     parser.add_argument("--fit", action="store_true", help="fit the model to the measured F-v (needs --measurement)")
-    parser.add_argument("--free", default=",".join(DEFAULT_FREE), metavar="NAMES",
-                        help=f"comma-separated parameters to fit: {', '.join(ALIASES)}")
+    parser.add_argument("--free", action="append", metavar="NAME[:LOW:HIGH]",
+                        help=f"parameter to fit, comma-separated or repeated: an alias ({', '.join(ALIASES)}) or "
+                             "any scalar parameter path, e.g. damper.valves.piston_rebound.bleed_area:1e-7:1e-5; "
+                             "without bounds: flow scales 0.2-5, gas 1.5-30 bar, friction 0-300 N, others start/4 "
+                             f"to start*4 within their plausible range (default: {','.join(DEFAULT_FREE)})")
+    parser.add_argument("--force-kind", choices=FORCE_KINDS, default="total",
+                        help="what the target's forces are: total force on the rod, or damping force (the model's "
+                             "static gas force taken off; a measured or saved F-v target loses each point's gas force)")
+    parser.add_argument("--max-iterations", type=int, default=40, metavar="N",
+                        help="most solver evaluations of the fit (its Jacobian adds one F-v per free parameter)")
     parser.add_argument("--tolerance", "--relative-tolerance", dest="tolerance", type=float, default=0.1,
                         metavar="FRACTION",
                         help="relative F-v tolerance where the target gives none, as a fraction of the force "
@@ -60,8 +76,13 @@ def run(args: argparse.Namespace) -> int:
     if args.fit and not args.measurement and not args.target:
         raise InputError("--fit needs --measurement (the measured F-v is the target) or --target")
     params = parameters_from_args(args)
+    names, bounds = parse_free(args.free or [",".join(DEFAULT_FREE)])
+    if args.max_iterations < 1:
+        raise InputError(f"--max-iterations {args.max_iterations}: need at least 1")
     out = output_dir(args.out)
     programme = load_programme(args.programme) if args.programme else None
+    if args.velocities:
+        programme = (programme or load_programme("default")).with_velocities(_velocities(args.velocities))
     if args.measurement:
         measurements = [read_measurement_from_args(args, path) for path in args.measurement]
         result = fv_from_measurement(measurements, convention=args.convention,
@@ -70,17 +91,15 @@ def run(args: argparse.Namespace) -> int:
         result = fv_from_model(params, programme or "default", convention=args.convention)
     paths = list(result.save_all(out, "fv").values())
     print(result.summary())
-    target = None
-    if args.target:
-        target = load_target(args.target, relative_tolerance=args.tolerance)
-    elif args.fit:
-        target = FVTarget.from_result(result, relative_tolerance=args.tolerance)
+    target = _target(args, result)
     fit = None
     if target is not None:
-        free = [name.strip() for name in args.free.split(",") if name.strip()]
+        if args.velocities and not args.programme:  # the fit's ladder: the quick preset at those velocities
+            programme = load_programme("quick").with_velocities(programme.velocities)
         update, close = (None, lambda: None) if args.no_progress else progress_bar("fit_fv", unit="eval")
         try:
-            fit = fit_fv(target, params, free, programme=programme, convention=args.convention, progress=update)
+            fit = fit_fv(target, params, names, programme=programme, bounds=bounds, force_kind=args.force_kind,
+                         max_nfev=args.max_iterations, convention=args.convention, progress=update)
         finally:
             close()
         paths += [fit.save(out / "fit.json"), fit.save(out / "fit_points.csv"),
@@ -91,6 +110,35 @@ def run(args: argparse.Namespace) -> int:
         from ..plotting.fv import fv_figures
 
         formats = ("png", "svg") if args.svg else ("png",)
-        paths += fv_figures(result, out, target=target, fit=fit, formats=formats)
+        band = target if args.force_kind == "total" else None  # a damping target is drawn on the fit figure only
+        paths += fv_figures(result, out, target=band, fit=fit, formats=formats)
     print(f"wrote {len(paths)} files to {out}")
+    if fit is not None and not fit.fitted:
+        print(f"damperlab fv: the fit is not within the target: {fit.verdict} (files written)", file=sys.stderr)
+        return 1
     return 0
+
+
+def _velocities(text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise InputError(f"--velocities {text!r}: expected comma-separated numbers [m/s], e.g. 0.05,0.26,1.0") from None
+    if not values:
+        raise InputError(f"--velocities {text!r}: no velocity given")
+    return values
+
+
+def _target(args: argparse.Namespace, result: FVResult) -> FVTarget | None:
+    """The target of ``--target`` or ``--fit``; damping targets from F–v results lose each point's gas force."""
+    damping = args.force_kind == "damping"
+    if args.target:
+        if damping and Path(args.target).suffix.lower() in (".json", ".nc"):
+            return damping_target(FVResult.load(args.target), relative_tolerance=args.tolerance,
+                                  name=Path(args.target).name)
+        return load_target(args.target, relative_tolerance=args.tolerance)
+    if args.fit:
+        if damping:
+            return damping_target(result, relative_tolerance=args.tolerance)
+        return FVTarget.from_result(result, relative_tolerance=args.tolerance)
+    return None

@@ -1,22 +1,28 @@
-"""Fit the model's valve characteristics (and gas pressure, friction) to a target F–v curve.
+"""Fit the model's valve laws (and gas pressure, friction) to a target F–v curve.
 
-The unknowns are flow scale factors of the valve tables (the knobs of the paper's Table 4),
-optionally the gas charge pressure and the dry friction force. For each trial set the F–v
+The unknowns are any scalar parameters of the set (:mod:`damperlab.fv.fit_parameters`): the
+flow scales of valve tables, the fields of physical valve laws (bleed area, preload, port area,
+…) that change a curve's *shape*, the gas charge, the friction. For each trial set the F–v
 ladder is simulated on the tester (:func:`~damperlab.fv.fv_from_model`, one short sine per
-point), and each point's peak force in each direction is compared with the target *at the
-velocity the simulation reached* (the tester lags at speed, so the achieved peak velocity is
-used, not the nominal one). The residual of a point is its deviation divided by the
-tolerance half-width there, so |r| ≤ 1 means inside the band; with the gas pressure free,
-the gas force of the slowest point is one more residual. SciPy's bounded
-``least_squares(method="trf")`` minimises ½Σr² over the unknowns scaled by their start
-values, with forward differences of 1 % steps (the fixed-step solver is smooth on that scale).
+point) and each point's peak force in each direction is compared with the target *at the
+velocity the simulation reached* (:mod:`damperlab.fv.fit_points`: the tester lags at speed),
+as total force or as damping force (the model's static gas force taken off). The residual of a
+point is its deviation divided by the tolerance half-width there, so |r| ≤ 1 means inside the
+band; with the gas pressure free, the gas force of the slowest point is one more residual.
+SciPy's bounded ``least_squares(method="trf")`` minimises ½Σr² over the unknowns scaled by
+their start values, with forward differences of 1 % steps (the fixed-step solver is smooth on
+that scale).
+
+The verdict is "fitted" only if the solver converged *and* every point lies inside its band;
+otherwise it says so ("converged, 7 of 12 points outside the ±10 % band"). Intervals come from
+the solver's Jacobian J at the optimum (Gauss–Newton): covariance s²(JᵀJ)⁻¹ in the unknowns,
+with s² the larger of the residual variance 2·cost/(m − n) and 0.25 (a tolerance half-width
+read as two standard deviations of a point, so an exact fit does not claim zero width); the
+95 % interval is ±1.96 standard errors, infinite for a direction the target cannot see.
 """
 
 from __future__ import annotations
 
-import csv
-import io
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,78 +31,31 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 from scipy.optimize import least_squares
 
-from .._files import write_text
 from .._progress import progress_callback
 from ..errors import InputError, SimulationError
-from ..parameters import Parameters, default_parameters, flatten, parameter_hash, replace
+from ..model import static_gas_force
+from ..parameters import Parameters, default_parameters, flatten, replace
 from .characterise import fv_from_model
-from .conventions import DESCRIPTIONS, REBOUND_POSITIVE, check_convention, sign_from_rebound_positive
+from .conventions import REBOUND_POSITIVE, check_convention
+from .fit_output import INTERVAL_METHOD, FitOutput
+from .fit_parameters import ALIASES, DEFAULT_FREE, FIXED_BOUNDS, bounds_of, resolve_free
+from .fit_points import (VELOCITY_WARNING, check_force_kind, compare_to_target, damping_target, verdict,
+                         velocity_warnings)
 from .programme import FVProgramme, load_programme
 from .result import FVResult
 from .target import FVTarget
 
-VALVES = ("piston_rebound", "piston_compression", "base_compression", "base_intake")
-ALIASES = {**{name: f"damper.valves.{name}.flow_scale" for name in VALVES},
-           "gas_pressure": "damper.geometry.gas_pressure", "friction": "damper.friction.max_force"}
-DEFAULT_FREE = VALVES
-DEFAULT_BOUNDS = {**{ALIASES[name]: (0.2, 5.0) for name in VALVES},
-                  "damper.geometry.gas_pressure": (1.5e5, 3.0e6), "damper.friction.max_force": (0.0, 300.0)}
+__all__ = ["ALIASES", "DEFAULT_FREE", "FIXED_BOUNDS", "INTERVAL_METHOD", "FVFit", "compare_to_target", "damping_target",
+           "fit_fv"]
+DEFAULT_BOUNDS = FIXED_BOUNDS  # the former name
 FAILED_RESIDUAL = 1e3  # residual of every point when a trial simulation fails [-]
 DIFF_STEP = 1e-2  # forward-difference step relative to each scaled unknown [-]
-
-
-def resolve_free(free: Sequence[str]) -> tuple[str, ...]:
-    """Dotted parameter paths of the free names (aliases: valve names, ``gas_pressure``, ``friction``)."""
-    paths = []
-    for name in free:
-        path = ALIASES.get(name, name)
-        if path not in DEFAULT_BOUNDS:
-            raise InputError(f"cannot fit {name!r}: free parameters are {', '.join(ALIASES)} "
-                             f"(or their paths {', '.join(DEFAULT_BOUNDS)})")
-        if path in paths:
-            raise InputError(f"free parameter {name!r} given twice")
-        paths.append(path)
-    if not paths:
-        raise InputError("no free parameter to fit")
-    return tuple(paths)
-
-
-def compare_to_target(result: FVResult, target: FVTarget) -> list[dict[str, Any]]:
-    """Each point of ``result`` against ``target`` at the velocity the point reached.
-
-    Returns
-    -------
-    list of dict
-        Per point and direction (``"rebound"``, ``"compression"``), then one ``"gas"`` row if
-        the target has a gas force: ``point``, ``direction``, ``speed`` (|peak velocity|)
-        [m/s], ``force``, ``target_force`` [N] (rebound-positive), ``tolerance`` [N],
-        ``deviation`` = force − target [N], ``normalised`` = deviation / tolerance [-] and
-        ``inside`` (|normalised| ≤ 1).
-    """
-    r = result.with_convention(REBOUND_POSITIVE)
-    rows = []
-    for i in range(r.n_points):
-        for direction, speed in (("rebound", r["rebound_velocity"][i]), ("compression", -r["compression_velocity"][i])):
-            force = float(r[f"{direction}_force"][i])
-            goal, tol = (float(a) for a in target.force_at(direction, speed))
-            rows.append(_row(i, direction, float(speed), force, goal, tol))
-    if not math.isnan(target.gas_force):
-        slowest = int(np.argmin(r["rebound_velocity"] - r["compression_velocity"]))
-        speed = float(0.5 * (r["rebound_velocity"][slowest] - r["compression_velocity"][slowest]))
-        rows.append(_row(slowest, "gas", speed, float(r["gas_force"][slowest]), target.gas_force,
-                         target.gas_force_tolerance))
-    return rows
-
-
-def _row(point, direction, speed, force, goal, tol) -> dict[str, Any]:
-    deviation = force - goal
-    return {"point": point, "direction": direction, "speed": speed, "force": force, "target_force": goal,
-            "tolerance": tol, "deviation": deviation, "normalised": deviation / tol,
-            "inside": bool(abs(deviation) <= tol)}
+SIGMA_FLOOR = 0.5  # smallest standard deviation of a normalised residual for the intervals [-] [J]
+Z95 = 1.959963984540054  # two-sided 95 % point of the normal distribution
 
 
 @dataclass
-class FVFit:
+class FVFit(FitOutput):
     """Outcome of :func:`fit_fv`.
 
     Attributes
@@ -104,31 +63,41 @@ class FVFit:
     names : tuple of str
         Dotted paths of the fitted parameters.
     initial, values : ndarray
-        Start and fitted values (SI: flow scales [-], gas pressure [Pa], friction [N]).
+        Start and fitted values (SI).
     lower, upper : ndarray
-        Bounds.
+        Bounds; ``bound_notes`` says where each pair came from.
     parameters : Parameters
         The fitted parameter set.
     target : FVTarget
         What was fitted.
     programme : FVProgramme
-        The ladder simulated for each trial.
+        The ladder simulated for each trial; its velocities are the commanded ones.
     initial_fv, fitted_fv : FVResult
-        Simulated F–v before and after.
+        Simulated F–v before and after (total force).
     initial_rows, rows : list of dict
-        :func:`compare_to_target` before and after.
+        :func:`~damperlab.fv.fit_points.compare_to_target` before and after.
     success : bool
-        SciPy's ``success``; ``status``, ``message``, ``nfev`` (function evaluations without
-        those of the finite-difference Jacobian) and ``cost`` (½Σr²) are SciPy's too.
+        SciPy's ``success`` (converged); ``status``, ``message``, ``nfev`` (function
+        evaluations without those of the finite-difference Jacobian) and ``cost`` (½Σr²) are
+        SciPy's too. Whether the target is met is :attr:`fitted` / :attr:`verdict`.
     failed_evaluations : int
         Trial simulations that failed (their residuals were set to ``FAILED_RESIDUAL``).
     correlation : ndarray
         Correlation of the fitted unknowns from the Jacobian at the optimum, (JᵀJ)⁻¹
         normalised; |ρ| near 1 means the target cannot tell those parameters apart.
+    standard_error : ndarray
+        Standard errors of the fitted values (module notes; inf: not identifiable).
     history : list of float
         Cost ½Σr² of every F–v evaluation (Jacobian ones included), in order.
     convention : str
         Convention of the tables and files.
+    force_kind : {"total", "damping"}
+        What the target's forces are.
+    initial_gas_force, static_gas_force : float
+        The model's static gas force at rest [N], rebound-positive, before and after (taken
+        off the peak forces when ``force_kind`` is ``"damping"``).
+    bound_notes : list of str
+        How each parameter's bounds were chosen.
     """
 
     names: tuple[str, ...]
@@ -152,6 +121,12 @@ class FVFit:
     correlation: np.ndarray
     history: list[float] = field(default_factory=list)
     convention: str = REBOUND_POSITIVE
+    standard_error: np.ndarray | None = None
+    force_kind: str = "total"
+    initial_gas_force: float = math.nan
+    static_gas_force: float = math.nan
+    bound_notes: list[str] = field(default_factory=list)
+    velocity_warning: float = VELOCITY_WARNING
 
     @property
     def at_bound(self) -> list[bool]:
@@ -170,118 +145,64 @@ class FVFit:
         """True if every compared point of the fitted F–v lies inside the tolerance band."""
         return all(row["inside"] for row in self.rows)
 
-    def to_xarray(self):
-        """The fit as an :class:`xarray.Dataset`: fitted parameters (start, value, bounds, at
-        bound, correlation) and the per-point table (dimension ``row``), signed in ``convention``."""
-        import xarray as xr
+    @property
+    def fitted(self) -> bool:
+        """True only if the solver converged and every point lies inside its band."""
+        return verdict(self.success, self.rows)[0]
 
-        rows = self.table()
-        data = {"initial": ("parameter", np.asarray(self.initial, dtype=float)),
-                "value": ("parameter", np.asarray(self.values, dtype=float)),
-                "lower": ("parameter", np.asarray(self.lower, dtype=float)),
-                "upper": ("parameter", np.asarray(self.upper, dtype=float)),
-                "at_bound": ("parameter", np.asarray(self.at_bound)),
-                "correlation": (("parameter", "parameter_2"), np.asarray(self.correlation, dtype=float))}
-        for key in ("velocity", "target_force", "tolerance", "initial_force", "fitted_force", "deviation", "inside"):
-            data[key] = ("row", np.asarray([r[key] for r in rows]))
-        coords = {"parameter": list(self.names), "parameter_2": list(self.names),
-                  "point": ("row", [r["point"] for r in rows]), "direction": ("row", [r["direction"] for r in rows])}
-        return xr.Dataset(data, coords=coords, attrs={"convention": self.convention, "success": int(self.success),
-                                                       "all_inside": int(self.all_inside), "cost": float(self.cost),
-                                                       "message": str(self.message)})
+    @property
+    def verdict(self) -> str:
+        """``"fitted"``, or what falls short, e.g. ``"converged, 7 of 12 points outside the ±10 % band"``."""
+        return verdict(self.success, self.rows)[1]
 
-    def table(self) -> list[dict[str, Any]]:
-        """Per point and direction, before and after, forces signed in ``convention``."""
-        sign = sign_from_rebound_positive(self.convention)
-        out = []
-        for before, after in zip(self.initial_rows, self.rows):
-            vsign = sign if after["direction"] != "compression" else -sign
-            out.append({"point": after["point"], "direction": after["direction"],
-                        "velocity": vsign * after["speed"] if after["direction"] != "gas" else 0.0,
-                        "target_force": sign * after["target_force"], "tolerance": after["tolerance"],
-                        "initial_force": sign * before["force"], "fitted_force": sign * after["force"],
-                        "deviation": sign * after["deviation"], "normalised": sign * after["normalised"],
-                        "inside": after["inside"]})
+    @property
+    def warnings(self) -> list[str]:
+        """Points whose reached velocity is off the commanded one (or beyond the target), and
+        fitted values on a bound."""
+        out = velocity_warnings(self.rows, self.velocity_warning)
+        out += [f"{n} = {v:.5g} sits on a bound [{lo:.5g}, {hi:.5g}]: the optimum may lie beyond"
+                for n, v, lo, hi, b in zip(self.names, self.values, self.lower, self.upper, self.at_bound) if b]
         return out
 
-    def summary(self) -> str:
-        """Fitted values and the per-point comparison as text."""
-        lines = [f"F-v fit to {self.target.name!r}: {'converged' if self.success else 'NOT converged'} "
-                 f"({self.message}); {self.evaluations} F-v evaluations, cost {self.cost:.4g}"
-                 + (f", {self.failed_evaluations} failed simulations" if self.failed_evaluations else "")]
-        for name, x0, x, bound in zip(self.names, self.initial, self.values, self.at_bound):
-            lines.append(f"  {name:<45} {x0:12.5g} -> {x:12.5g}" + ("  (at a bound)" if bound else ""))
-        lines.append(f"convention {self.convention}; velocity [m/s], forces and tolerance [N]")
-        lines.append(f"{'point':>5} {'direction':>11} {'velocity':>9} {'target':>9} {'±tol':>7} {'initial':>9} "
-                     f"{'fitted':>9} {'dev/tol':>8}  inside")
-        for row in self.table():
-            lines.append(f"{row['point']:5d} {row['direction']:>11} {row['velocity']:9.4f} {row['target_force']:9.1f} "
-                         f"{row['tolerance']:7.1f} {row['initial_force']:9.1f} {row['fitted_force']:9.1f} "
-                         f"{row['normalised']:8.3f}  {'yes' if row['inside'] else 'NO'}")
-        return "\n".join(lines)
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain values for JSON (the F–v results themselves are saved separately)."""
-        return {"format": "damperlab-fv-fit", "version": 1, "convention": self.convention,
-                "convention_description": DESCRIPTIONS[self.convention],
-                "target": self.target.to_dict(), "programme": self.programme.to_dict(),
-                "parameters": [{"name": n, "initial": float(a), "fitted": float(b), "lower": float(lo),
-                                "upper": float(hi), "at_bound": ab}
-                               for n, a, b, lo, hi, ab in zip(self.names, self.initial, self.values, self.lower,
-                                                              self.upper, self.at_bound)],
-                "success": self.success, "status": self.status, "message": self.message, "nfev": self.nfev,
-                "cost": self.cost, "evaluations": self.evaluations, "failed_evaluations": self.failed_evaluations,
-                "correlation": self.correlation.tolist(), "history": list(self.history),
-                "all_inside": self.all_inside, "points": self.table(),
-                "parameter_hash": parameter_hash(self.parameters)}
-
-    def save(self, path: str | Path) -> Path:
-        """Write :meth:`to_dict` as JSON (``.json``) or the per-point table as CSV (``.csv``)."""
-        path = Path(path)
-        if path.suffix.lower() == ".json":
-            text = json.dumps(_finite(self.to_dict()), indent=1, allow_nan=False) + "\n"
-        elif path.suffix.lower() == ".csv":
-            buffer = io.StringIO()
-            buffer.write(f"# damperlab F-v fit to {self.target.name}; convention: {self.convention}: "
-                         f"{DESCRIPTIONS[self.convention]}\n")
-            rows = self.table()
-            writer = csv.writer(buffer, lineterminator="\n")
-            units = {"velocity": "m/s", "target_force": "N", "tolerance": "N", "initial_force": "N",
-                     "fitted_force": "N", "deviation": "N", "normalised": "1"}
-            writer.writerow([f"{k} [{units[k]}]" if k in units else k for k in rows[0]])
-            for row in rows:
-                writer.writerow(list(row.values()))
-            text = buffer.getvalue()
-        else:
-            raise InputError(f"{path}: unknown fit output format {path.suffix!r} (use .json or .csv)")
-        return write_text(path, text)
+    @property
+    def intervals(self) -> np.ndarray:
+        """95 % intervals of the fitted values, shape (n, 2) (module notes)."""
+        se = self.standard_error if self.standard_error is not None else np.full(len(self.values), np.inf)
+        return np.column_stack([self.values - Z95 * se, self.values + Z95 * se])
 
 
 def fit_fv(target: FVTarget, parameters: Parameters | None = None, free: Sequence[str] = DEFAULT_FREE, *,
            programme: FVProgramme | str | None = None, bounds: Mapping[str, tuple[float, float]] | None = None,
-           initial: Mapping[str, float] | None = None, max_nfev: int = 40, xtol: float = 1e-6,
-           ftol: float = 1e-8, convention: str = REBOUND_POSITIVE, progress=None) -> FVFit:
-    """Calibrate valve flow scales (and gas pressure, friction) to a target peak F–v curve.
+           initial: Mapping[str, float] | None = None, force_kind: str = "total", max_nfev: int = 40,
+           xtol: float = 1e-6, ftol: float = 1e-8, convention: str = REBOUND_POSITIVE,
+           velocity_warning: float = VELOCITY_WARNING, progress=None) -> FVFit:
+    """Calibrate valve laws (and gas pressure, friction, any scalar parameter) to a target peak F–v curve.
 
     Parameters
     ----------
     target : FVTarget
         The target (:func:`~damperlab.fv.load_target`, :meth:`FVTarget.from_table`,
-        :meth:`FVTarget.from_result`).
+        :meth:`FVTarget.from_result`, :func:`~damperlab.fv.fit_points.damping_target`).
     parameters : Parameters, optional
         Start and fixed values; default the paper's set.
     free : sequence of str
-        Unknowns: ``piston_rebound``, ``piston_compression``, ``base_compression``,
-        ``base_intake`` (flow scale factors), ``gas_pressure`` [Pa], ``friction`` [N], or
-        their dotted paths; default the four flow scales.
+        Unknowns: dotted paths of scalar parameters (e.g.
+        ``damper.valves.piston_rebound.bleed_area`` [m²]) or the aliases ``piston_rebound``,
+        ``piston_compression``, ``base_compression``, ``base_intake`` (flow scales),
+        ``gas_pressure`` [Pa], ``friction`` [N]; default the four flow scales.
     programme : FVProgramme or str, optional
         The ladder of each trial; default the ``quick`` preset (one cycle per point) at the
         target's velocities, with the target's stroke amplitudes when it has them (a measured
         target) and the preset's otherwise.
     bounds : mapping, optional
-        ``{name or path: (low, high)}`` replacing :data:`DEFAULT_BOUNDS`.
+        ``{name or path: (low, high)}``; default :mod:`~damperlab.fv.fit_parameters`' rule
+        (flow scales 0.2–5, gas 1.5–30 bar, friction 0–300 N, others start ÷4 … ×4 within their
+        plausible range).
     initial : mapping, optional
         ``{name or path: start value}``; default the values in ``parameters``.
+    force_kind : {"total", "damping"}
+        What the target's forces are: total force on the rod, or damping force (the model's
+        static gas force is taken off its peak forces).
     max_nfev : int
         Most function evaluations of :func:`scipy.optimize.least_squares` (its
         finite-difference Jacobian adds one F–v evaluation per unknown and iteration).
@@ -289,6 +210,9 @@ def fit_fv(target: FVTarget, parameters: Parameters | None = None, free: Sequenc
         Tolerances of :func:`scipy.optimize.least_squares`.
     convention : str
         Sign convention of the reported tables.
+    velocity_warning : float
+        Relative difference of reached and commanded velocity above which a point is warned
+        about [-].
     progress : bool or callable, optional
         True: a progress bar on stderr; a callable: ``progress(evaluations, bound)`` after each
         F–v evaluation (see :mod:`damperlab._progress`), ``bound`` =
@@ -301,31 +225,29 @@ def fit_fv(target: FVTarget, parameters: Parameters | None = None, free: Sequenc
     Raises
     ------
     InputError
-        For unknown free names, start values outside the bounds.
+        For unknown or non-scalar free names, bad bounds, start values outside the bounds.
     SimulationError
         If the start parameters cannot be simulated.
     """
     base = parameters if parameters is not None else default_parameters()
     convention = check_convention(convention)
-    names = resolve_free(free)
+    force_kind = check_force_kind(force_kind)
+    names = resolve_free(free, base)
     if programme is None:
         stroke = {"amplitude": target.amplitude} if target.amplitude else {}
         programme = load_programme("quick").with_velocities(target.velocities, **stroke)
     elif isinstance(programme, (str, Path)):
         programme = load_programme(programme)
-    limits = dict(DEFAULT_BOUNDS)
-    for key, pair in (bounds or {}).items():
-        limits[resolve_free([key])[0]] = tuple(float(b) for b in pair)
     flat = flatten(base)
-    starts = {resolve_free([k])[0]: float(v) for k, v in (initial or {}).items()}
+    starts = {}
+    for key, value in (initial or {}).items():
+        path = ALIASES.get(key, key)
+        if path not in names:
+            raise InputError(f"start value given for {key!r}, which is not free (free: {', '.join(names)})")
+        starts[path] = float(value)
     x_initial = np.array([starts.get(n, float(flat[n])) for n in names])
-    lower = np.array([limits[n][0] for n in names])
-    upper = np.array([limits[n][1] for n in names])
-    for n, x, lo, hi in zip(names, x_initial, lower, upper):
-        if not lo <= x <= hi:
-            raise InputError(f"start value {n} = {x:g} is outside its bounds [{lo:g}, {hi:g}]")
-        if not lo < hi:
-            raise InputError(f"bounds of {n} are empty: [{lo:g}, {hi:g}]")
+    limits, notes = bounds_of(base, names, x_initial, bounds)
+    lower, upper = np.array([b[0] for b in limits]), np.array([b[1] for b in limits])
     reference = np.where(x_initial > 0, x_initial, (upper - lower) / 10.0)
     fit_gas = "damper.geometry.gas_pressure" in names
     history: list[float] = []
@@ -334,20 +256,24 @@ def fit_fv(target: FVTarget, parameters: Parameters | None = None, free: Sequenc
     def parameters_at(z: np.ndarray) -> Parameters:
         return replace(base, dict(zip(names, (float(v) for v in z * reference))), source="fit_fv")
 
+    def compared(fv: FVResult, params: Parameters):
+        gas = static_gas_force(params)
+        return compare_to_target(fv, target, force_kind=force_kind, static_gas_force=gas,
+                                 commanded=programme.velocities), gas
+
     def residuals_of(rows) -> np.ndarray:
         return np.array([row["normalised"] for row in rows if row["direction"] != "gas" or fit_gas])
 
     def evaluate(z: np.ndarray) -> np.ndarray:
         if np.array_equal(z, z0):  # least_squares starts where the initial F–v was computed
             res = residuals_of(initial_rows)
-            history.append(0.5 * float(res @ res))
-            return res
-        try:
-            rows = compare_to_target(fv_from_model(parameters_at(z), programme), target)
-            res = residuals_of(rows)
-        except SimulationError:
-            failures[0] += 1
-            res = np.full(n_residuals, FAILED_RESIDUAL)
+        else:
+            try:
+                params = parameters_at(z)
+                res = residuals_of(compared(fv_from_model(params, programme), params)[0])
+            except SimulationError:
+                failures[0] += 1
+                res = np.full(n_residuals, FAILED_RESIDUAL)
         history.append(0.5 * float(res @ res))
         if progress is not None:
             progress(len(history), max_nfev * (1 + len(names)))
@@ -355,35 +281,45 @@ def fit_fv(target: FVTarget, parameters: Parameters | None = None, free: Sequenc
 
     z0 = x_initial / reference
     progress, close_progress = progress_callback(progress, "fit_fv", "eval")
-    initial_fv = fv_from_model(parameters_at(z0), programme, convention=convention)
-    initial_rows = compare_to_target(initial_fv, target)
+    start_params = parameters_at(z0)
+    initial_fv = fv_from_model(start_params, programme, convention=convention)
+    initial_rows, initial_gas = compared(initial_fv, start_params)
     n_residuals = len(residuals_of(initial_rows))
-    solution = least_squares(evaluate, z0, bounds=(lower / reference, upper / reference), method="trf",
-                             diff_step=DIFF_STEP, x_scale=1.0, max_nfev=max_nfev, xtol=xtol, ftol=ftol)
-    close_progress()
+    try:
+        solution = least_squares(evaluate, z0, bounds=(lower / reference, upper / reference), method="trf",
+                                 diff_step=DIFF_STEP, x_scale=1.0, max_nfev=max_nfev, xtol=xtol, ftol=ftol)
+    finally:
+        close_progress()
     values = solution.x * reference
     fitted = parameters_at(solution.x)
     fitted_fv = fv_from_model(fitted, programme, convention=convention)
+    rows, gas = compared(fitted_fv, fitted)
+    correlation, standard_error = _uncertainty(solution.jac, reference, float(solution.cost))
     return FVFit(names=names, initial=x_initial, values=values, lower=lower, upper=upper, parameters=fitted,
                  target=target, programme=programme, initial_fv=initial_fv, fitted_fv=fitted_fv,
-                 initial_rows=initial_rows, rows=compare_to_target(fitted_fv, target),
-                 success=bool(solution.success), status=int(solution.status), message=str(solution.message),
-                 nfev=int(solution.nfev), cost=float(solution.cost), failed_evaluations=failures[0],
-                 correlation=_correlation(solution.jac), history=history, convention=convention)
+                 initial_rows=initial_rows, rows=rows, success=bool(solution.success), status=int(solution.status),
+                 message=str(solution.message), nfev=int(solution.nfev), cost=float(solution.cost),
+                 failed_evaluations=failures[0], correlation=correlation, history=history, convention=convention,
+                 standard_error=standard_error, force_kind=force_kind, initial_gas_force=initial_gas,
+                 static_gas_force=gas, bound_notes=notes, velocity_warning=velocity_warning)
 
 
-def _correlation(jac: np.ndarray) -> np.ndarray:
-    """Correlation matrix of (JᵀJ)⁻¹ (pseudo-inverse if singular)."""
-    cov = np.linalg.pinv(jac.T @ jac)
+def _uncertainty(jac: np.ndarray, reference: np.ndarray, cost: float) -> tuple[np.ndarray, np.ndarray]:
+    """Correlation matrix and standard errors [SI] of the unknowns from the Jacobian in scaled
+    unknowns (module notes); directions with a singular value below 1e-8 of the largest are
+    not identifiable (their parameters get an infinite standard error)."""
+    jac = np.asarray(jac, dtype=float)
+    m, n = jac.shape
+    s2 = max(2.0 * cost / (m - n) if m > n else 0.0, SIGMA_FLOOR ** 2)
+    _, sv, vt = np.linalg.svd(jac, full_matrices=False)
+    if not sv.size or sv[0] <= 0:
+        return np.eye(n), np.full(n, np.inf)
+    keep = sv > 1e-8 * sv[0]
+    cov = (vt[keep].T / sv[keep] ** 2) @ vt[keep]
     d = np.sqrt(np.clip(np.diag(cov), 1e-300, None))
-    return cov / np.outer(d, d)
-
-
-def _finite(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_finite(v) for v in value]
-    return value
+    correlation = cov / np.outer(d, d)
+    standard_error = np.sqrt(s2) * d * np.abs(reference)
+    if not keep.all():
+        blind = np.any(np.abs(vt[~keep]) > 1e-3, axis=0)
+        standard_error[blind] = np.inf
+    return correlation, standard_error

@@ -224,10 +224,14 @@ def fit_figure(fit, *, ax=None, path=None):
     fig, (ax, ax_dev) = _axes_pair(ax, 11, 4.6, width_ratios=(3, 2))
     vlabel, flabel, _ = _labels(fit.convention)
     _target_band(ax, fit.target, fit.convention)
-    for fv, style, name in ((fit.initial_fv, "x", "initial"), (fit.fitted_fv, "o", "fitted")):
+    damping = getattr(fit, "force_kind", "total") == "damping"
+    sign = 1.0 if fit.convention == "rebound-positive" else -1.0
+    for fv, style, name, gas in ((fit.initial_fv, "x", "initial", getattr(fit, "initial_gas_force", 0.0)),
+                                 (fit.fitted_fv, "o", "fitted", getattr(fit, "static_gas_force", 0.0))):
         fv = fv.with_convention(fit.convention)
+        offset = sign * gas if damping else 0.0  # damping force: the static gas force taken off
         for direction, colour in (("rebound", REBOUND_COLOUR), ("compression", COMPRESSION_COLOUR)):
-            ax.plot(fv[f"{direction}_velocity"], fv[f"{direction}_force"], style, color=colour,
+            ax.plot(fv[f"{direction}_velocity"], fv[f"{direction}_force"] - offset, style, color=colour,
                     mfc="none" if name == "initial" else colour, label=f"{name} {direction}")
     ax.axhline(0.0, color="black", lw=0.6)
     ax.axvline(0.0, color="black", lw=0.6)
@@ -235,7 +239,7 @@ def fit_figure(fit, *, ax=None, path=None):
     ax.set_ylabel(flabel)
     ax.grid(alpha=0.3)
     ax.legend(fontsize="small", ncols=2)
-    ax.set_title("peak F-v: model vs target")
+    ax.set_title("peak F-v: model vs target" + (" (damping force, static gas force removed)" if damping else ""))
     rows = fit.rows
     short = {"rebound": "reb", "compression": "com", "gas": "gas"}
     labels = [f"{r['speed']:.2g} m/s {short[r['direction']]}" for r in rows]
@@ -254,7 +258,7 @@ def fit_figure(fit, *, ax=None, path=None):
     ax_dev.legend(fontsize="small")
     ax_dev.grid(axis="x", alpha=0.3)
     ax_dev.set_title("deviation per point")
-    state = "converged" if fit.success else "not converged"
+    state = getattr(fit, "verdict", "converged" if fit.success else "not converged")
     fig.suptitle(f"F-v fit to {fit.target.name} ({state}, {fit.evaluations} F-v evaluations); "
                  f"sign convention {fit.convention}")
     return write(fig, path)

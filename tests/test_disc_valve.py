@@ -212,3 +212,18 @@ shim_thicknesses = { value = [0.2, 0.2, 0.15], unit = "mm", source = "stack card
 def test_bad_disc_valves_are_refused_by_name(changes, match):
     with pytest.raises(ParameterError, match=match):
         valve(**changes)
+
+
+def test_valves_command_converts_tables_and_refuses_bad_input(tmp_path, capsys):
+    from damperlab.cli import main
+
+    out = tmp_path / "v"
+    assert main(["valves", "--to-disc", "--no-figures", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "table fit: max" in text and "base_compression     disc" in text
+    p = dl.load_parameters(out / "parameters.toml")
+    assert isinstance(p.damper.valves.base_compression, DiscValve)
+    assert main(["valves", "--params", str(out / "parameters.toml"), "--no-figures", "--out", str(tmp_path / "w"),
+                 "--set", "damper.valves.base_compression.poisson_ratio=0.7"]) == 2
+    err = capsys.readouterr().err
+    assert "poisson_ratio" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1

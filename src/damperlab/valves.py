@@ -108,6 +108,8 @@ class DiscValveFit:
         Relative flow error at each table point above zero [-].
     success : bool
         True when the optimiser converged.
+    table : ValveTable
+        The table fitted.
     """
 
     valve: DiscValve
@@ -116,6 +118,7 @@ class DiscValveFit:
     rms_error: float
     errors: np.ndarray
     success: bool
+    table: ValveTable
 
     def summary(self) -> str:
         """One line: the fit's error and the valve's cracking pressure."""
@@ -226,7 +229,7 @@ def fit_disc_valve(table: ValveTable, density: float, template: DiscValve | None
     valve = _with(template, free, values(sol.x))
     err = disc_valve_flow(valve, dp, density) / q - 1.0
     return DiscValveFit(valve, free, float(np.max(np.abs(err))), float(np.sqrt(np.mean(err ** 2))), err,
-                        bool(sol.success))
+                        bool(sol.success), table)
 
 
 def physical_valves(params: Parameters, valves=FIT_VALVES) -> tuple[Parameters, dict[str, DiscValveFit]]:

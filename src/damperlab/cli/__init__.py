@@ -13,10 +13,10 @@ import sys
 
 from ..errors import InputError, SimulationError
 
-COMMANDS = ("params", "simulate", "synthesize", "calibrate", "diagnose", "sensitivity", "fv", "optimize", "warmup",
+COMMANDS = ("params", "simulate", "synthesize", "calibrate", "diagnose", "sensitivity", "fv", "valves", "optimize", "warmup",
             "report", "demo", "app")
 # what --out names: a folder checked and given a manifest (a study's folder resumes), or one file
-OUTPUT_KIND = {"simulate": "folder", "calibrate": "folder", "diagnose": "folder", "fv": "folder", "optimize": "folder", "warmup": "folder", "demo": "folder",
+OUTPUT_KIND = {"simulate": "folder", "calibrate": "folder", "diagnose": "folder", "fv": "folder", "valves": "folder", "optimize": "folder", "warmup": "folder", "demo": "folder",
                "sensitivity": "study", "synthesize": "file", "report": "file", "params": "file"}
 # optional dependency (top-level module) -> extra that installs it
 EXTRAS = {"matplotlib": "plot", "SALib": "sensitivity", "dask": "dask", "distributed": "dask", "nptdms": "formats"}
@@ -32,6 +32,7 @@ SUMMARIES = {
     "diagnose": "which physical parameters of a production part moved from the golden part's",
     "sensitivity": "vibration contributors: the paper's one-at-a-time study, Morris or Sobol",
     "fv": "force-velocity curve, work diagrams and gas force (model or dyno file); fit to a target F-v",
+    "valves": "show the valve characteristics; --to-disc: the nearest physical disc valve to each table",
     "optimize": "minimise rod-acceleration band rms subject to an F-v tolerance band",
     "warmup": "the random test before and after a warm-up that heats and aerates the oil (docs/model.md, the "
               "paper's aeration finding)",

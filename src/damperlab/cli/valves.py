@@ -1,0 +1,74 @@
+"""``damperlab valves``: the damper's valve characteristics, and tables turned into physical disc valves."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._common import add_output_options, add_parameter_options, output_dir, parameters_from_args, write_json
+
+SUMMARY = "show the valve characteristics; --to-disc: the nearest physical disc valve to each table"
+BAR = 1e5
+LPM = 1e-3 / 60
+
+
+def register(sub) -> None:
+    parser = sub.add_parser("valves", help=SUMMARY)
+    add_parameter_options(parser)
+    parser.add_argument("--to-disc", action="store_true",
+                        help="replace each table of the four main valves by its nearest DiscValve (bleed + shim "
+                             "stack) and write the new parameter set to OUT/parameters.toml")
+    add_output_options(parser, "valves-output", progress=False)
+    parser.set_defaults(func=run)
+
+
+def describe(name: str, valve, density: float) -> dict:
+    """One valve: kind, its law's key figures and flows at reference pressure drops."""
+    from .. import valves as vl
+    from ..parameters import DiscValve
+
+    dp = np.array([1.0, 5.0, 20.0, 50.0, 100.0]) * BAR
+    row = {"valve": name, "kind": valve.kind, "flow_l_min": dict(zip([f"{v:g} bar" for v in dp / BAR],
+                                                                    (vl.valve_flow(valve, dp, density) / LPM).round(3).tolist()))}
+    if isinstance(valve, DiscValve):
+        row.update(cracking_pressure_bar=vl.cracking_pressure(valve) / BAR, stop_pressure_bar=vl.stop_pressure(valve) / BAR,
+                   stiffness_N_m=vl.stiffness(valve), preload_N=vl.preload_force(valve))
+    return row
+
+
+def run(args) -> int:
+    from .. import valves as vl
+    from ..damper import VALVE_NAMES
+    from ..parameters import save_parameters
+
+    params = parameters_from_args(args)
+    out = output_dir(args.out)
+    fits = {}
+    if args.to_disc:
+        params, fits = vl.physical_valves(params)
+        save_parameters(params, out / "parameters.toml")
+    density = params.damper.fluid.reference_density
+    rows = [describe(name, getattr(params.damper.valves, name), density) for name in VALVE_NAMES]
+    for row in rows:
+        fit = fits.get(row["valve"])
+        if fit is not None:
+            row["fit"] = {"max_flow_error": fit.max_error, "rms_flow_error": fit.rms_error, "free": list(fit.free),
+                          "converged": fit.success}
+    print(f"{'valve':20s} {'kind':6s} {'crack [bar]':>11s} {'k [N/mm]':>9s}  flow [l/min] at "
+          + " ".join(f"{k:>8s}" for k in rows[0]["flow_l_min"]))
+    for row in rows:
+        crack = f"{row['cracking_pressure_bar']:11.2f}" if "cracking_pressure_bar" in row else f"{'':11s}"
+        stiff = f"{row['stiffness_N_m'] / 1e3:9.1f}" if "stiffness_N_m" in row else f"{'':9s}"
+        flows = " ".join(f"{v:8.3f}" for v in row["flow_l_min"].values())
+        fit = row.get("fit")
+        note = (f"  (table fit: max {100 * fit['max_flow_error']:.1f} %, rms {100 * fit['rms_flow_error']:.1f} %)"
+                if fit else "")
+        print(f"{row['valve']:20s} {row['kind']:6s} {crack} {stiff}  {'':15s}{flows}{note}")
+    write_json(out / "valves.json", {"parameters": params.name, "valves": rows})
+    if not args.no_figures:
+        from ..plotting.valves import valve_figure
+
+        valve_figure(params, fits, path=out / "valves.png")
+    if args.to_disc:
+        print(f"parameters with disc valves -> {out / 'parameters.toml'}")
+    print(f"-> {out}")
+    return 0

@@ -16,13 +16,17 @@ residual over a band, free parameters with bounds and transforms) → an optimis
 from .calibrate import calibrate
 from .evaluation import Evaluator, ModelPool
 from .free import TABLE3, FreeParameter, free_parameters
+from .multicalibrate import calibrate_tests
+from .multiresult import MultiCalibrationResult
+from .multitest import CalibrationTest, MultiProblem
 from .lackoffit import effective_segments, lack_of_fit, noise_bootstrap
 from .optimisers import METHODS, MethodRun, compare, comparison_table, run_method, start_points
 from .problem import CalibrationProblem, pearson
 from .result import CalibrationResult
 from .uncertainty import Uncertainty, parameter_uncertainty
 
-__all__ = ["METHODS", "TABLE3", "CalibrationProblem", "CalibrationResult", "Evaluator", "FreeParameter", "MethodRun",
+__all__ = ["METHODS", "TABLE3", "CalibrationProblem", "CalibrationResult", "CalibrationTest",
+           "MultiCalibrationResult", "MultiProblem", "calibrate_tests", "Evaluator", "FreeParameter", "MethodRun",
            "ModelPool", "Uncertainty", "calibrate", "compare", "comparison_table", "effective_segments",
            "free_parameters", "lack_of_fit", "noise_bootstrap", "parameter_uncertainty", "pearson", "run_method",
            "start_points"]

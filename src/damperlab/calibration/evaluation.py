@@ -168,7 +168,7 @@ class Evaluator:
     def _record(self, u, outcome, purpose):
         spectrum, error = outcome
         if spectrum is None:
-            r = np.full(len(self.problem.frequencies), np.nan)
+            r = np.full(self.problem.n_residuals, np.nan)
             cost = np.inf
         else:
             r = self.problem.residual_of(spectrum)

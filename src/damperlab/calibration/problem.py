@@ -229,6 +229,11 @@ class CalibrationProblem:
                                  f"[{free.lower:g}, {free.upper:g}]; give a start inside them")
         return values
 
+    @property
+    def n_residuals(self) -> int:
+        """Length of the residual (band bins)."""
+        return len(self.frequencies)
+
     def to_unit(self, values) -> np.ndarray:
         """Unit coordinates of free values [units]."""
         return np.array([free.to_unit(v) for free, v in zip(self.free, values)], dtype=float)

@@ -1,0 +1,141 @@
+"""``calibrate_tests``: one calibration over several tests (random tests, F–v ladders) at once.
+
+The stacked residual of :class:`~damperlab.calibration.multitest.MultiProblem` goes to the
+same optimisers as a single test (:mod:`~damperlab.calibration.optimisers`), the intervals
+come from the same linearised machinery (:mod:`~damperlab.calibration.uncertainty`) over the
+stacked Jacobian, and each test is judged on its own (:mod:`~damperlab.calibration.multicheck`:
+lack of fit against its own noise statistics, identifiability from it alone).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from .._progress import calibration_progress
+from ..errors import InputError, SimulationError
+from ..parameters import Parameters
+from .evaluation import Evaluator, ModelPool, central_jacobian
+from .lackoffit import BOOTSTRAP_DRAWS
+from .multicheck import analyse
+from .multiresult import MultiCalibrationResult
+from .multitest import CalibrationTest, MultiProblem
+from .optimisers import METHODS, compare, run_method, start_points
+from .uncertainty import COVARIANCES, MIN_EFFECT
+
+
+def calibrate_tests(tests: Sequence[CalibrationTest], parameters: Parameters | None = None, free=None,
+                    per_test=None, method: str = "lm", *, start: Mapping[str, float] | None = None,
+                    multistart: int = 1, seed: int = 0, workers: int | None = None,
+                    max_iterations: int | None = None, xtol: float = 1e-4, ftol: float = 1e-3, gtol: float = 1e-8,
+                    fd_step: float = 1e-4, substeps: int | None = None, newton_tol: float = 1e-7,
+                    level: float = 0.95, covariance: str = "auto", min_effect: float = MIN_EFFECT,
+                    bootstrap_draws: int = BOOTSTRAP_DRAWS, uncertainty_step: float = 1e-2,
+                    truth: Mapping[str, float] | None = None, progress=None) -> MultiCalibrationResult:
+    """Fit free parameters to several tests at once: shared unknowns, or one per test.
+
+    Parameters
+    ----------
+    tests : sequence of CalibrationTest
+        The tests (random rig measurements, F–v ladder targets), each with its weight and its
+        fixed settings (:class:`~damperlab.calibration.multitest.CalibrationTest`).
+    parameters : Parameters, optional
+        A-priori set; default the paper's.
+    free : sequence, optional
+        Free parameters (``"path"`` with Table 3 bounds, ``"path:lo:hi[:log]"``,
+        :class:`FreeParameter`, tuples); default the four of Table 3.
+    per_test : sequence of str or mapping, optional
+        Free paths that get one unknown per test, named ``<path>@<test name>`` (a list: every
+        test; ``{path: [names]}``: those tests; the others share one unknown ``<path>``).
+    method : {"lm", "trf", "gd", "nm", "compare"}
+        Optimiser, as in :func:`damperlab.calibrate`.
+    start : mapping, optional
+        Start values ``{unknown name: value}``.
+    multistart, seed, workers, max_iterations, xtol, ftol, gtol, fd_step
+        As in :func:`damperlab.calibrate`.
+    substeps, newton_tol
+        Solver settings of the random tests' model runs.
+    level : float
+        Confidence level of the intervals.
+    covariance : {"auto", "bootstrap", "robust", "hc3", "classical"}
+        Intervals over the stacked problem. ``"auto"``: the noise bootstrap when every random
+        test has a ``noise_floor`` and every F–v test a ``force_noise``, else the sandwich
+        with each random test's correlated bins (``"robust"``).
+    min_effect : float
+        Whole-range rms effect on a random test's log10 PSD below which a parameter is
+        insensitive to that test (F–v tests: :data:`~damperlab.calibration.multitest.FV_MIN_EFFECT`
+        in units of σ).
+    bootstrap_draws : int
+        Noise records per test of the bootstrap.
+    uncertainty_step : float
+        Half-width of the central differences of the interval Jacobian [unit coordinates].
+    truth : mapping, optional
+        Known true values ``{unknown name or path: value}`` (merged with the measurements'
+        recorded truth), for reports.
+    progress : bool or callable, optional
+        As in :func:`damperlab.calibrate`.
+
+    Returns
+    -------
+    MultiCalibrationResult
+        Values, joint intervals and correlation, per-test lack of fit and identifiability,
+        per-test fit overlays.
+
+    Raises
+    ------
+    InputError
+        For a bad test, file, free or per-test specification, start or option.
+    SimulationError
+        If the model fails at the start or where a Jacobian is needed.
+    """
+    if method not in (*METHODS, "compare"):
+        raise InputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)} or compare")
+    if covariance not in COVARIANCES:
+        raise InputError(f"covariance must be one of {', '.join(COVARIANCES)}, got {covariance!r}")
+    if not 0 < level < 1:
+        raise InputError(f"confidence level must lie in (0, 1), got {level!r}")
+    if not 0 < uncertainty_step <= 0.1:
+        raise InputError(f"uncertainty_step must lie in (0, 0.1] (unit coordinates), got {uncertainty_step!r}")
+    if isinstance(bootstrap_draws, bool) or not isinstance(bootstrap_draws, (int, np.integer)) or bootstrap_draws < 20:
+        raise InputError(f"bootstrap_draws must be an integer >= 20, got {bootstrap_draws!r}")
+    problem = MultiProblem(tests, parameters, free, per_test, substeps=substeps, newton_tol=newton_tol)
+    noise_known = all(b.test.noise_floor > 0 if b.kind == "random" else b.test.force_noise is not None
+                      for b in problem.blocks)
+    if covariance == "bootstrap" and not noise_known:
+        missing = [b.name for b in problem.blocks
+                   if (b.test.noise_floor == 0 if b.kind == "random" else b.test.force_noise is None)]
+        raise InputError(f"covariance 'bootstrap' needs the noise of every test (noise_floor, force_noise); "
+                         f"missing for {', '.join(missing)}")
+    start_values = problem.start_values(start)
+    starts = start_points(problem, start_values, multistart, seed)
+    progress, close_progress = calibration_progress(progress)
+    options = dict(max_iterations=max_iterations, xtol=xtol, ftol=ftol, gtol=gtol, fd_step=fd_step,
+                   progress=progress)
+    with ModelPool(problem, workers) as pool:
+        runs = compare(problem, pool, starts, **options) if method == "compare" else \
+            [run_method(problem, pool, method, starts, **options)]
+        best = min(runs, key=lambda run: run.cost)
+        forward = best.jacobian
+        if forward is None:
+            forward = Evaluator(problem, pool, fd_step=fd_step).jacobian(best.u)
+        jacobian = central_jacobian(problem, pool, best.u, uncertainty_step)
+        outcomes = pool.map([problem.updates(starts[0]), problem.updates(best.u)], full=True)
+    close_progress()
+    for label, (output, error) in zip(("start", "estimate"), outcomes):
+        if output is None:
+            raise SimulationError(f"model run at the {label} failed: {error}")
+    (start_out, start_extras), (final_out, final_extras) = (outcome[0] for outcome in outcomes)
+    residual = problem.residual_of(final_out)
+    if not (np.all(np.isfinite(residual)) and np.all(np.isfinite(jacobian))):
+        raise SimulationError("the model gives a non-finite output at the estimate; no uncertainty can be computed")
+    if covariance == "auto":
+        covariance = "bootstrap" if noise_known else "robust"
+    analysis = analyse(problem, best.u, jacobian, residual, final_extras, covariance=covariance, level=level,
+                       min_effect=min_effect, draws=int(bootstrap_draws), seed=seed)
+    return MultiCalibrationResult.build(problem, best, runs, starts[0], jacobian, forward, residual,
+                                        problem.residual_of(start_out), start_extras, final_extras, analysis,
+                                        truth=truth, fd_step=fd_step, uncertainty_step=uncertainty_step)
+
+
+__all__ = ["calibrate_tests"]

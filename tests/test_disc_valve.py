@@ -153,6 +153,10 @@ def test_table_width_does_not_change_the_fv_curve():
         discvalve.tabulation_pressures = original
     for key in base:
         np.testing.assert_allclose(dense[key], base[key], rtol=5e-3)
+    # the converted set's F-v stays within 10 % of the tables' (docs/model.md says ~9 %)
+    tables = fv_peaks(dl.default_parameters())
+    for key in ("rebound_force", "compression_force"):
+        np.testing.assert_allclose(base[key], tables[key], rtol=0.10)
 
 
 def test_nearest_disc_valve_to_known_law_and_to_the_default_tables():

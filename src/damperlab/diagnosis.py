@@ -253,6 +253,13 @@ def verdict(rows: Sequence[Change], golden: PartFit, part: PartFit, min_change: 
     return text
 
 
+def _provenance(parameters: Parameters) -> dict:
+    from ._files import package_version
+    from .parameters import parameter_hash
+
+    return {"damperlab_version": package_version(), "parameter_hash": parameter_hash(parameters)}
+
+
 FILES = {"json": "diagnosis.json", "golden": "golden_parameters.toml", "part": "part_parameters.toml"}
 
 
@@ -330,7 +337,7 @@ class DiagnosisResult:
                 "min_change": self.min_change, "changes": [asdict(c) for c in self.changes],
                 "candidates": [c.describe() for c in self.candidates],
                 "golden": fit(self.golden, self.golden_sources), "part": fit(self.part, self.part_sources),
-                "fv": fv, "seconds": self.seconds, "files": dict(FILES)}
+                "fv": fv, "seconds": self.seconds, "files": dict(FILES), **_provenance(self.part.parameters)}
 
     def save(self, directory) -> dict[str, Path]:
         """Write ``diagnosis.json``, both parameter sets, and each calibration in ``golden/`` and
@@ -350,6 +357,8 @@ class DiagnosisResult:
         for fit in (self.golden, self.part):
             if fit.calibration is not None:
                 paths[f"{fit.label}_calibration"] = fit.calibration.save(directory / fit.label)["json"]
+                write_text(directory / fit.label / "provenance.json", json.dumps(
+                    {"written_by": "damperlab.diagnose", **_provenance(fit.parameters)}, indent=1) + "\n")
         return paths
 
 

@@ -16,6 +16,7 @@ from ..errors import InputError
 from ..simulation import package_version
 from .blocks import Figures, Numbering
 from .collect import find_outputs, find_parameter_sets
+from .diagnosis import diagnosis_section
 from .images import BUDGET, fit_budget
 from .runs import fv_section, simulate_section
 from .sections import SECTION_ORDER, data_section, parameter_section, provenance_section
@@ -25,7 +26,8 @@ from .warmup import warmup_section
 
 DEFAULT_TITLE = "damperlab report"
 BUILDERS = {"simulate": simulate_section, "calibrate": calibrate_section, "sensitivity": sensitivity_section,
-            "fv": fv_section, "optimize": optimize_section, "warmup": warmup_section}
+            "fv": fv_section, "optimize": optimize_section, "warmup": warmup_section,
+            "diagnose": diagnosis_section}
 
 
 def _environment():

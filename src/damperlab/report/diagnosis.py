@@ -1,0 +1,51 @@
+"""Section of ``damperlab diagnose`` folders: which physical parameters of a production part moved."""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+from .blocks import Figures, Part, Section, Table, Text
+from .collect import OutputFolder
+from .runs import pictures
+from .story import Story
+
+
+def _pct(x) -> str:
+    return "—" if x is None else f"{100 * x:+.1f}".replace("-", "−")
+
+
+def diagnosis_section(folders: Sequence[OutputFolder], story: Story) -> Section:
+    """The verdict, the ranked changes with their intervals, identifiability, and the figures."""
+    ident = "sec-diagnose"
+    section = Section(ident, "Production-part diagnosis: what moved from the golden part", [
+        "The golden part calibrated, then the production part from the golden result with the candidate "
+        "physical parameters free; each change with its simultaneous interval (Bonferroni over the candidates), "
+        "ranked by significance; candidates the tests cannot determine or tell apart are listed, not ranked."])
+    for f in folders:
+        d = f.data if isinstance(f.data, dict) else {}
+        rows = d.get("changes") or []
+        if not rows:
+            continue
+        moved = [r for r in rows if r.get("moved")]
+        lack = [k for k in ("golden", "part")
+                if ((d.get(k) or {}).get("lack_of_fit") or {}).get("trustworthy") is False]
+        story.run("diagnosis", f.label, f"{len(rows)} candidates, {len(moved)} moved", ident)
+        story.verdict("diagnosis", "warn" if moved or lack else "ok", f"{f.label}: {d.get('verdict', '')}", ident)
+        story.key("parameters moved", ", ".join(r["name"] for r in moved) or "none", f.label, ident)
+        table = Table.of(
+            f"Candidate changes, golden → production part ({f.label}; {d.get('level', 0.95):.0%} simultaneous)",
+            ["rank", "parameter", "golden", "part", "unit", "change [%]", "interval [%]", "z", "state"],
+            [[i + 1 if r["identifiable"] else "—", r["name"], r["golden"], r["part"], r["unit"], _pct(r["change"]),
+              f"[{_pct(r['lower'])}, {_pct(r['upper'])}]" if r["identifiable"] else "—", r["z"],
+              "moved" if r["moved"] else "within" if r["identifiable"] else "not identifiable"]
+             for i, r in enumerate(rows)],
+            row_classes=["warn" if r["moved"] else "" for r in rows],
+            note="; ".join(f"{r['name']}: " + "; ".join(r["notes"]) for r in rows
+                           if not r["identifiable"] and r.get("notes")))
+        blocks = [Text(d.get("verdict", ""), "verdict-warn" if moved or lack else "verdict-ok"), table]
+        section.parts.append(Part(f.label, blocks))
+    section.parts.append(Part("Figures", [Figures([p for f in folders for p in pictures(f)])]))
+    return section
+
+
+__all__ = ["diagnosis_section"]

@@ -231,3 +231,13 @@ def test_valves_command_converts_tables_and_refuses_bad_input(tmp_path, capsys):
                  "--set", "damper.valves.base_compression.poisson_ratio=0.7"]) == 2
     err = capsys.readouterr().err
     assert "poisson_ratio" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_report_has_a_valves_section(tmp_path):
+    from damperlab.cli import main
+    from damperlab.report import build_report
+
+    assert main(["valves", "--to-disc", "--no-figures", "--out", str(tmp_path / "valves")]) == 0
+    html = build_report([tmp_path], tmp_path / "report.html").read_text()
+    assert "Valves: characteristics and physical disc valves" in html
+    assert "nearest disc valve to the base_compression table misses a point by 16 %" in html

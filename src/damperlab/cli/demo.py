@@ -42,6 +42,8 @@ def _steps(out):
           "--noise-rms", "0.01", "--out", str(out / "calibration")]),
         ("sensitivity: the paper's one-at-a-time study, low (±10 %) and high (±30 %) ranges",
          ["sensitivity", "--out", str(out / "sensitivity")]),
+        ("valves: the paper's tables and the nearest physical disc valve (bleed + shim stack) to each",
+         ["valves", "--to-disc", "--out", str(out / "valves")]),
         ("F-v characterisation on the virtual tester (0.05-1.0 m/s)", ["fv", "--out", str(out / "fv")]),
         ("warm-up: the paper's test before and after 10 minutes at 0.25 m/s, thermal and gas physics on "
          "(temperature, free gas, PSD before/after; docs/model.md, the paper's aeration finding)",

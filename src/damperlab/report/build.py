@@ -22,12 +22,13 @@ from .runs import fv_section, simulate_section
 from .sections import SECTION_ORDER, data_section, parameter_section, provenance_section
 from .story import Story
 from .studies import calibrate_section, optimize_section, sensitivity_section
+from .valves import valves_section
 from .warmup import warmup_section
 
 DEFAULT_TITLE = "damperlab report"
 BUILDERS = {"simulate": simulate_section, "calibrate": calibrate_section, "sensitivity": sensitivity_section,
             "fv": fv_section, "optimize": optimize_section, "warmup": warmup_section,
-            "diagnose": diagnosis_section}
+            "diagnose": diagnosis_section, "valves": valves_section}
 
 
 def _environment():

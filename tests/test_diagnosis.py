@@ -74,7 +74,7 @@ def test_json_and_files(moved, tmp_path):
     assert data["verdict"] == moved.verdict and data["moved"] == [c.path for c in moved.moved]
     assert [c["path"] for c in data["changes"]] == [c.path for c in moved.changes]
     assert dl.load_parameters(paths["part"]).damper.valves.base_compression.flow_scale == pytest.approx(0.8, abs=0.01)
-    assert (tmp_path / "golden" / "calibration.json").is_file() and (tmp_path / "part" / "calibration.json").is_file()
+    assert (tmp_path / "golden" / "calibration_multi.json").is_file() and (tmp_path / "part" / "calibration_multi.json").is_file()
     from damperlab.report import build_report
 
     html = build_report([tmp_path], tmp_path / "report.html").read_text()
@@ -85,7 +85,7 @@ def test_json_and_files(moved, tmp_path):
 
 def _fit(label, values, se, correlation=None, identifiable=None):
     return PartFit(label, dl.default_parameters(), values, se, identifiable or {k: True for k in values},
-                   {}, correlation or {}, None, [])
+                   {}, correlation or {}, {}, {})
 
 
 def test_changes_by_hand_bonferroni_interval_and_ranking():

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from .calibration import calibrate
+from .calibration import CalibrationTest, calibrate_tests
 from .calibration.free import TABLE3, FreeParameter
 from .errors import InputError, ParameterError
 from .measurement import Measurement, read_measurement
@@ -123,12 +123,39 @@ def _golden_free(items, cands, params) -> tuple[FreeParameter, ...]:
     return tuple(out)
 
 
-def _tests(tests, label: str) -> list[Measurement]:
-    """The measurement set of one part: a Measurement, a path, or a sequence of them."""
-    items = [tests] if isinstance(tests, (str, Measurement)) or hasattr(tests, "__fspath__") else list(tests)
+RANDOM_OPTIONS = ("band", "discard", "fade_in", "welch", "drive_channel", "noise_floor")  # of each random test
+FV_OPTIONS = ("force_noise", "programme")  # of each F–v test
+
+
+def _tests(items, label: str, options: dict) -> list[CalibrationTest]:
+    """The tests of one part: Measurements or paths (random tests), FVTargets (F–v ladders) or
+    :class:`CalibrationTest` s, one or a sequence; ``options`` of :data:`RANDOM_OPTIONS` and
+    :data:`FV_OPTIONS` apply to the tests of that kind made here."""
+    from .fv import FVTarget
+
+    one = (str, Measurement, FVTarget, CalibrationTest)
+    items = [items] if isinstance(items, one) or hasattr(items, "__fspath__") else list(items)
     if not items:
         raise InputError(f"{label}: no measurement given")
-    return [t if isinstance(t, Measurement) else read_measurement(t) for t in items]
+    random = {k: options[k] for k in RANDOM_OPTIONS if k in options}
+    fv = {k: options[k] for k in FV_OPTIONS if k in options}
+    out, count = [], {"random": 0, "fv": 0}
+    for item in items:
+        if isinstance(item, CalibrationTest):
+            out.append(item)
+            continue
+        kind = "fv" if isinstance(item, FVTarget) else "random"
+        count[kind] += 1
+        name = f"{kind}{count[kind]}"
+        if kind == "fv":
+            out.append(CalibrationTest(name, "fv", target=item, **fv))
+        else:
+            m = item if isinstance(item, Measurement) else read_measurement(item)
+            out.append(CalibrationTest(name, "random", measurement=m, **random))
+    names = [t.name for t in out]
+    if len(set(names)) != len(names):
+        raise InputError(f"{label}: test names given twice: {', '.join(sorted({n for n in names if names.count(n) > 1}))}")
+    return out
 
 
 @dataclass
@@ -142,30 +169,34 @@ class PartFit:
     identifiable: dict
     notes: dict
     correlation: dict  # {(path, path): r}
-    lack_of_fit: dict | None
-    spectra: list  # per random test: {"frequency", "measured", "start", "estimate"} [Hz, (m/s^2)^2/Hz]
-    calibration: object = None  # the CalibrationResult(s), saved beside the diagnosis
+    lack_of_fit: dict  # {test: lack-of-fit verdict}
+    overlays: dict  # {test: MultiCalibrationResult.overlays entry (PSDs or F–v peaks)}
+    calibration: object = None  # the MultiCalibrationResult, saved beside the diagnosis
     seconds: float = 0.0
+
+    @property
+    def misfit(self) -> list[str]:
+        """Tests whose lack-of-fit test found a model discrepancy."""
+        return [t for t, v in self.lack_of_fit.items() if (v or {}).get("trustworthy") is False]
 
 
 def _fit(label, tests, parameters, free, options) -> PartFit:
-    """Calibrate one part's tests (one random test: :func:`damperlab.calibrate`)."""
-    if len(tests) != 1:
-        raise InputError(f"{label}: {len(tests)} measurements given; this version calibrates one random test per part")
+    """Calibrate one part's tests together (:func:`damperlab.calibration.calibrate_tests`)."""
     began = time.perf_counter()
-    result = calibrate(tests[0], parameters, free, **options)
+    result = calibrate_tests(tests, parameters, free, **options)
     unc = result.uncertainty
     se = {}
-    for i, f in enumerate(result.free):
+    for i, f in enumerate(result.unknowns):
         s, v = float(unc.standard_error[i]), float(result.estimate[i])
         se[f.path] = s if f.transform == "log10" else s / (abs(v) * math.log(10.0)) if v else math.inf
-    paths = result.paths
+    paths = result.names
     corr = {(a, b): float(unc.correlation[i, j]) for i, a in enumerate(paths) for j, b in enumerate(paths) if i != j}
-    spectra = [{"frequency": result.frequencies, **{k: result.spectra[k] for k in ("measured", "start", "estimate")}}]
+    at_bound = unc.at_bound or (None,) * len(paths)
     notes = {p: list(r) + ([f"at the {side} bound"] if side else [])
-             for p, r, side in zip(paths, unc.reasons, result.at_bound.values())}
-    return PartFit(label, result.parameters, result.values, se, result.identifiable, notes, corr, result.lack_of_fit,
-                   spectra, result, time.perf_counter() - began)
+             + ([result.status[p]] if result.status.get(p) == "identifiable only jointly" else [])
+             for p, r, side in zip(paths, unc.reasons, at_bound)}
+    return PartFit(label, result.parameters, result.values, se, result.identifiable, notes, corr,
+                   dict(result.lack_of_fit), dict(result.overlays), result, time.perf_counter() - began)
 
 
 @dataclass
@@ -244,12 +275,12 @@ def verdict(rows: Sequence[Change], golden: PartFit, part: PartFit, min_change: 
         text += f"; changed by less than {100 * min_change:g} %: " + ", ".join(c.text() for c in small)
     if unknown:
         text += "; not identifiable from these tests: " + ", ".join(c.name for c in unknown)
-    if golden.lack_of_fit and golden.lack_of_fit.get("trustworthy") is False:
-        text += ("; WARNING: the golden part's fit leaves a model discrepancy (lack of fit): free more of its "
-                 "parameters (golden_free, e.g. the rig's: table3)")
-    if part.lack_of_fit and part.lack_of_fit.get("trustworthy") is False:
-        text += ("; WARNING: the part's fit leaves a model discrepancy (lack of fit): it differs in a way the "
-                 "candidates do not describe, so these changes may be compensations")
+    if golden.misfit:
+        text += (f"; WARNING: the golden part's fit leaves a model discrepancy (lack of fit: "
+                 f"{', '.join(golden.misfit)}): free more of its parameters (golden_free, e.g. the rig's: table3)")
+    if part.misfit:
+        text += (f"; WARNING: the part's fit leaves a model discrepancy (lack of fit: {', '.join(part.misfit)}): "
+                 "it differs in a way the candidates do not describe, so these changes may be compensations")
     return text
 
 
@@ -281,8 +312,8 @@ class DiagnosisResult:
         Simultaneous level of the intervals and the smallest change called moved [-].
     fv : dict of str → FVResult
         Model F–v of the golden (fitted) and the part (fitted) sets.
-    golden_sources, part_sources : list of str
-        Where each part's tests came from.
+    golden_sources, part_sources : dict of str → str
+        Where each test of each part came from, by test name.
     seconds : float
         Wall time of the whole diagnosis [s].
     """
@@ -295,8 +326,8 @@ class DiagnosisResult:
     level: float
     min_change: float
     fv: dict
-    golden_sources: list
-    part_sources: list
+    golden_sources: dict
+    part_sources: dict
     seconds: float = 0.0
 
     @property
@@ -315,8 +346,8 @@ class DiagnosisResult:
             lines.append(f"  {state:>16}  {c.text():<60} {c.golden:.5g} -> {c.part:.5g} [{c.unit}]  z {c.z:.1f}"
                          + "".join(f"\n{'':>20}note: {n}" for n in c.notes if not c.identifiable or "bound" in n))
         for fit in (self.golden, self.part):
-            if fit.lack_of_fit:
-                lines.append(f"  lack of fit ({fit.label}): {fit.lack_of_fit.get('message', '')}")
+            for test, lack in fit.lack_of_fit.items():
+                lines.append(f"  lack of fit ({fit.label}, {test}): {(lack or {}).get('message', '')}")
         return "\n".join(lines)
 
     def to_dict(self) -> dict:
@@ -326,8 +357,7 @@ class DiagnosisResult:
         def fit(f: PartFit, sources):
             return {"sources": sources, "values": f.values, "standard_error_decades": f.se_decades,
                     "identifiable": f.identifiable, "notes": f.notes, "lack_of_fit": f.lack_of_fit,
-                    "seconds": f.seconds,
-                    "spectra": [{k: np.asarray(v).tolist() for k, v in s.items()} for s in f.spectra]}
+                    "seconds": f.seconds, "overlays": f.overlays}
 
         fv = {label: {key: np.asarray(r[key]).tolist() for key in
                       ("rebound_velocity", "rebound_force", "compression_velocity", "compression_force")}
@@ -369,8 +399,11 @@ def diagnose(golden, part, parameters: Parameters | None = None, candidates=None
 
     Parameters
     ----------
-    golden, part : Measurement, path-like or sequence of them
-        The tests of the golden part and of the production part (random tests on the rig).
+    golden, part : Measurement, path-like, FVTarget, CalibrationTest or a sequence of them
+        The tests of the golden part and of the production part: random tests on the rig
+        (measurements or their files; named ``random1``, …), F–v ladders (targets, e.g.
+        :func:`damperlab.fv.load_target` or :meth:`FVTarget.from_result` of dyno records; named
+        ``fv1``, …), or tests made by hand. One calibration per part over all its tests.
     parameters : Parameters, optional
         The a-priori set the golden calibration starts from. Default: the paper's.
     candidates : sequence, optional
@@ -391,10 +424,13 @@ def diagnose(golden, part, parameters: Parameters | None = None, candidates=None
     fv_programme : str or None
         F–v programme of the model F–v overlays of the golden and fitted part (None: none).
     **options
-        Passed to each :func:`damperlab.calibrate` (``noise_floor``, ``band``, ``method`` —
+        Settings of the tests made here (random: ``band``, ``discard``, ``fade_in``, ``welch``,
+        ``drive_channel``, ``noise_floor``; F–v: ``force_noise``, ``programme``; see
+        :class:`~damperlab.calibration.CalibrationTest`), the rest passed to both
+        :func:`~damperlab.calibration.calibrate_tests` (``method`` —
         default ``"trf"``: started at the golden values, the exact middle of the candidates'
         ranges, ``"lm"`` stopped at the start on a part with two changes —, ``workers``,
-        ``discard``, ``drive_channel``, ``progress``, …).
+        ``progress``, …).
 
     Returns
     -------
@@ -415,7 +451,8 @@ def diagnose(golden, part, parameters: Parameters | None = None, candidates=None
     cands = candidate_parameters(candidates, params)
     gfree = cands if golden_free is None else cands + tuple(
         f for f in _golden_free(golden_free, cands, params) if f.path not in {c.path for c in cands})
-    golden_tests, part_tests = _tests(golden, "golden"), _tests(part, "part")
+    test_options = {k: options.pop(k) for k in (*RANDOM_OPTIONS, *FV_OPTIONS) if k in options}
+    golden_tests, part_tests = _tests(golden, "golden", test_options), _tests(part, "part", test_options)
     options = {"level": level, "method": "trf", **options}
     began = time.perf_counter()
     g = _fit("golden", golden_tests, params, gfree, options)
@@ -428,8 +465,13 @@ def diagnose(golden, part, parameters: Parameters | None = None, candidates=None
         fv = {"golden (fitted)": fv_from_model(g.parameters, fv_programme),
               "part (fitted)": fv_from_model(p.parameters, fv_programme)}
     return DiagnosisResult(rows, verdict(rows, g, p, min_change), g, p, cands, level, min_change, fv,
-                           [t.metadata.get("source", "") for t in golden_tests],
-                           [t.metadata.get("source", "") for t in part_tests], time.perf_counter() - began)
+                           _sources(golden_tests), _sources(part_tests), time.perf_counter() - began)
+
+
+def _sources(tests) -> dict[str, str]:
+    """{test: where it came from}."""
+    return {t.name: str(t.measurement.metadata.get("source", "")) if t.kind == "random" else
+            f"F-v target {getattr(t.target, 'name', t.target)}" for t in tests}
 
 
 __all__ = ["DEFAULT_CANDIDATES", "Change", "DiagnosisResult", "PartFit", "candidate_parameters", "changes", "diagnose", "plain_name",

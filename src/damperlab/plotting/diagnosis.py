@@ -34,17 +34,20 @@ def changes_figure(result, *, ax=None, path=None):
     return write(fig, path)
 
 
+def _overlays(fit, kind):
+    return [(test, o) for test, o in fit.overlays.items() if o.get("kind") == kind]
+
+
 def psd_figure(result, *, ax=None, path=None):
-    """Rod-acceleration PSD of the golden part and the production part (measured), the golden
-    calibration and the fitted part, over the band of the residual."""
+    """Rod-acceleration PSD of the golden part and the production part (measured, thin) and
+    fitted (dashed), every random test, over the band of its residual."""
     fig, ax = figure_axes(ax, 7.5, 4.2)
     for fit, colour in ((result.golden, "tab:blue"), (result.part, "tab:red")):
-        for k, s in enumerate(fit.spectra):
-            tag = f" (test {k + 1})" if len(fit.spectra) > 1 else ""
-            ax.semilogy(s["frequency"], s["measured"], color=colour, lw=0.8, alpha=0.6,
-                        label=f"{fit.label} measured{tag}")
-            ax.semilogy(s["frequency"], s["estimate"], color=colour, lw=1.4, ls="--",
-                        label=f"{fit.label} fitted{tag}")
+        tests = _overlays(fit, "random")
+        for test, o in tests:
+            tag = f" ({test})" if len(tests) > 1 else ""
+            ax.semilogy(o["frequency"], o["measured"], color=colour, lw=0.8, alpha=0.6, label=f"{fit.label} measured{tag}")
+            ax.semilogy(o["frequency"], o["estimate"], color=colour, lw=1.4, ls="--", label=f"{fit.label} fitted{tag}")
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel("rod acceleration PSD [(m/s²)²/Hz]")
     ax.grid(alpha=0.3, which="both")
@@ -54,20 +57,32 @@ def psd_figure(result, *, ax=None, path=None):
 
 
 def fv_figure(result, *, ax=None, path=None):
-    """Peak F–v curves of the golden part's and the fitted production part's models."""
+    """Peak F–v of the golden part's and the fitted production part's models (lines), and the
+    measured F–v ladders of each part (markers with their tolerance, where the tests have them)."""
     fig, ax = figure_axes(ax, 7.5, 4.2)
     for (label, fv), colour in zip(result.fv.items(), ("tab:blue", "tab:red", "tab:green")):
-        for direction, marker in (("rebound", "o"), ("compression", "s")):
+        for direction in ("rebound", "compression"):
             v, f = np.asarray(fv[f"{direction}_velocity"]), np.asarray(fv[f"{direction}_force"])
             order = np.argsort(np.abs(v))
-            ax.plot(v[order], f[order], marker=marker, color=colour, label=f"{label} {direction}")
+            ax.plot(v[order], f[order], "-", color=colour, lw=1.4, label=f"{label} model" if direction == "rebound"
+                    else None)
+    for fit, colour in ((result.golden, "tab:blue"), (result.part, "tab:red")):
+        for k, (test, o) in enumerate(_overlays(fit, "fv")):
+            t = o["target"]
+            for direction, marker in (("rebound", "o"), ("compression", "s")):
+                ax.errorbar(t[f"{direction}_velocity"], t[f"{direction}_force"], yerr=t[f"{direction}_tolerance"],
+                            fmt=marker, color=colour, mfc="none", capsize=3,
+                            label=f"{fit.label} measured ({test})" if direction == "rebound" else None)
+                e = o["estimate"]
+                ax.plot(e[f"{direction}_velocity"], e[f"{direction}_force"], "x", color=colour,
+                        label=f"{fit.label} fitted ({test})" if direction == "rebound" else None)
     ax.axhline(0.0, color="black", lw=0.6)
     ax.axvline(0.0, color="black", lw=0.6)
     ax.set_xlabel("peak velocity [m/s] (rebound positive)")
     ax.set_ylabel("peak force [N] (rebound positive)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize="small")
-    ax.set_title("F-v of the golden and the fitted production part (model)", fontsize=9)
+    ax.set_title("F-v: golden vs production part vs fitted", fontsize=9)
     return write(fig, path)
 
 
@@ -75,7 +90,10 @@ def diagnosis_figures(result, directory, *, dpi: int = 120) -> list[Path]:
     """Write ``diagnosis_changes.png``, ``diagnosis_psd.png`` and (with F–v) ``diagnosis_fv.png``."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    makers = [("changes", changes_figure), ("psd", psd_figure)] + ([("fv", fv_figure)] if result.fv else [])
+    has_fv = result.fv or any(_overlays(f, "fv") for f in (result.golden, result.part))
+    has_psd = any(_overlays(f, "random") for f in (result.golden, result.part))
+    makers = [("changes", changes_figure)] + ([("psd", psd_figure)] if has_psd else []) + \
+        ([("fv", fv_figure)] if has_fv else [])
     paths = []
     for name, make in makers:
         path = directory / f"diagnosis_{name}.png"

@@ -20,7 +20,7 @@ from pathlib import Path
 from ..errors import InputError
 from ..fv import (CONVENTIONS, FORCE_KINDS, PRESETS, REBOUND_POSITIVE, FVResult, FVTarget, damping_target, fit_fv,
                   fv_from_measurement, fv_from_model, load_programme, load_target)
-from ..fv.fit_parameters import ALIASES, DEFAULT_FREE, parse_free
+from ..fv.fit_parameters import ALIASES, DEFAULT_FREE, parse_free, resolve_free
 from ..parameters import save_parameters
 from ._common import (add_measurement_options, add_parameter_options, output_dir, parameters_from_args,
                       progress_bar, read_measurement_from_args)
@@ -77,6 +77,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--fit needs --measurement (the measured F-v is the target) or --target")
     params = parameters_from_args(args)
     names, bounds = parse_free(args.free or [",".join(DEFAULT_FREE)])
+    if args.target or args.fit:
+        resolve_free(names, params)  # refuse a wrong name before anything is simulated
     if args.max_iterations < 1:
         raise InputError(f"--max-iterations {args.max_iterations}: need at least 1")
     out = output_dir(args.out)

@@ -18,7 +18,8 @@ otherwise it says so ("converged, 7 of 12 points outside the ±10 % band"). Inte
 the solver's Jacobian J at the optimum (Gauss–Newton): covariance s²(JᵀJ)⁻¹ in the unknowns,
 with s² the larger of the residual variance 2·cost/(m − n) and 0.25 (a tolerance half-width
 read as two standard deviations of a point, so an exact fit does not claim zero width); the
-95 % interval is ±1.96 standard errors, infinite for a direction the target cannot see.
+95 % interval is ±1.96 standard errors cut to the bounds (the whole range for a direction the
+target cannot see: "not identifiable").
 """
 
 from __future__ import annotations
@@ -166,9 +167,10 @@ class FVFit(FitOutput):
 
     @property
     def intervals(self) -> np.ndarray:
-        """95 % intervals of the fitted values, shape (n, 2) (module notes)."""
+        """95 % intervals of the fitted values, cut to the bounds, shape (n, 2) (module notes)."""
         se = self.standard_error if self.standard_error is not None else np.full(len(self.values), np.inf)
-        return np.column_stack([self.values - Z95 * se, self.values + Z95 * se])
+        return np.column_stack([np.maximum(self.values - Z95 * se, self.lower),
+                                np.minimum(self.values + Z95 * se, self.upper)])
 
 
 def fit_fv(target: FVTarget, parameters: Parameters | None = None, free: Sequence[str] = DEFAULT_FREE, *,

@@ -26,7 +26,8 @@ from .fit_points import FORCE_KIND_NOTES, band_text
 
 INTERVAL_METHOD = ("Gauss-Newton at the optimum: s^2 (J'J)^-1 from the solver's forward-difference Jacobian, "
                    "s^2 = max(2 cost / (m - n), 0.25) (the tolerance half-width read as 2 standard deviations of a "
-                   "point); 95 % interval = value +- 1.96 standard errors; infinite where J'J is singular")
+                   "point); 95 % interval = value +- 1.96 standard errors, cut to the bounds; not identifiable (the "
+                   "whole range) where J'J is singular")
 UNITS = {"commanded_velocity": "m/s", "reached_velocity": "m/s", "velocity_shift": "%", "target_force": "N",
          "fitted_force": "N", "error": "N", "error_percent": "%", "tolerance": "N", "initial_force": "N",
          "normalised": "1"}
@@ -82,7 +83,7 @@ class FitOutput:
         lines.append(f"  {'parameter':<45} {'start':>11} {'fitted':>11}  {'95 % interval':<25} bounds")
         for row in self.parameter_rows():
             interval = (f"[{row['interval_low']:.4g}, {row['interval_high']:.4g}]"
-                        if math.isfinite(row["interval_high"]) else "not identifiable")
+                        if math.isfinite(row["standard_error"]) else "not identifiable")
             lines.append(f"  {row['name']:<45} {row['initial']:11.5g} {row['fitted']:11.5g}  {interval:<25} "
                          f"[{row['lower']:.4g}, {row['upper']:.4g}]" + ("  (AT A BOUND)" if row["at_bound"] else ""))
         lines.append(f"convention {self.convention}; velocities [m/s], forces, error and band [N]; "

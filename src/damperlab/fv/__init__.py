@@ -13,6 +13,7 @@ Sign conventions: :mod:`damperlab.fv.conventions` (rebound-positive by default).
 """
 
 from .characterise import fv_from_measurement, fv_from_model
+from .fade import FadeResult, fade_coefficient, fade_from_measurement
 from .conventions import COMPRESSION_POSITIVE, CONVENTIONS, REBOUND_POSITIVE
 from .fit import DEFAULT_FREE, FVFit, compare_to_target, fit_fv
 from .fit_points import FORCE_KINDS, damping_target
@@ -25,3 +26,4 @@ __all__ = ["COMPRESSION_POSITIVE", "CONVENTIONS", "DEFAULT_FREE", "FORCE_KINDS",
            "FVTarget", "PRESETS", "REBOUND_POSITIVE", "compare_to_target", "damping_target", "estimate_velocity",
            "find_reversals", "fit_fv", "fundamental_frequency", "fv_from_measurement", "fv_from_model",
            "load_programme", "load_target", "programme_from_dict", "save_programme"]
+__all__ += ["FadeResult", "fade_coefficient", "fade_from_measurement"]

@@ -14,17 +14,19 @@ from damperlab.diagnosis import PartFit, candidate_parameters, changes, diagnose
 from damperlab.errors import InputError
 from damperlab.parameters import flatten
 from damperlab.spectra import white_noise_psd
+from damperlab.valves import physical_valves
 
 NOISE = 0.01  # accelerometer noise rms [m/s^2]
-BLEED = "damper.valves.base_compression.flow_scale"  # table valves: the flow scale stands for the bleed
+BLEED = "damper.valves.base_compression.bleed_area"
 GAS = "damper.geometry.gas_pressure"
 CANDIDATES = ["base_compression", "piston_rebound", "gas_pressure", "friction"]
 
 
 @pytest.fixture(scope="module")
 def rig():
-    """A 2.5 s golden test, a part with the bleed -20 % and the gas charge -15 %, an unchanged part."""
-    p = dl.replace(dl.default_parameters(), {"test.duration": 2.5})
+    """The paper's damper on disc valves: a 2.5 s golden test, a part with the base compression valve's
+    bleed area -20 % and the gas charge -15 %, an unchanged part."""
+    p, _ = physical_valves(dl.replace(dl.default_parameters(), {"test.duration": 2.5}))
     flat = flatten(p)
     moved = dl.replace(p, {BLEED: 0.8 * flat[BLEED], GAS: 0.85 * flat[GAS]})
     with warnings.catch_warnings():
@@ -52,7 +54,7 @@ def test_the_two_moved_parameters_are_named_first_with_intervals_excluding_zero(
     for c in rest:
         assert c.identifiable and not c.moved and c.lower < 0 < c.upper, c.text()
         assert abs(c.change) < 0.01
-    assert moved.verdict.startswith("base compression valve flow scale −20")
+    assert moved.verdict.startswith("base compression valve bleed −20")
     assert "gas charge −1" in moved.verdict and "others within their intervals" in moved.verdict
 
 
@@ -73,12 +75,14 @@ def test_json_and_files(moved, tmp_path):
     data = json.loads(paths["json"].read_text())
     assert data["verdict"] == moved.verdict and data["moved"] == [c.path for c in moved.moved]
     assert [c["path"] for c in data["changes"]] == [c.path for c in moved.changes]
-    assert dl.load_parameters(paths["part"]).damper.valves.base_compression.flow_scale == pytest.approx(0.8, abs=0.01)
+    golden = moved.golden.parameters.damper.valves.base_compression.bleed_area
+    assert dl.load_parameters(paths["part"]).damper.valves.base_compression.bleed_area == pytest.approx(0.8 * golden,
+                                                                                                       rel=0.01)
     assert (tmp_path / "golden" / "calibration_multi.json").is_file() and (tmp_path / "part" / "calibration_multi.json").is_file()
     from damperlab.report import build_report
 
     html = build_report([tmp_path], tmp_path / "report.html").read_text()
-    assert "Production-part diagnosis" in html and "base compression valve flow scale" in html
+    assert "Production-part diagnosis" in html and "base compression valve bleed" in html
 
 
 # --------------------------------------------------------------------------- the statistics, by hand
@@ -144,9 +148,10 @@ def test_candidate_names_paths_and_bounds():
 @pytest.fixture(scope="module")
 def files(rig, tmp_path_factory):
     folder = tmp_path_factory.mktemp("diagnose")
-    _, tests = rig
+    p, tests = rig
     for name in ("golden", "moved"):
         dl.write_measurement(tests[name], folder / f"{name}.csv")
+    dl.save_parameters(p, folder / "disc_valves.toml")
     return folder
 
 
@@ -154,10 +159,11 @@ def test_cli_prints_the_verdict_and_writes_files(files, capsys):
     out = files / "out"
     code = main(["diagnose", "--golden", str(files / "golden.csv"), "--part", str(files / "moved.csv"),
                  *[a for c in ("base_compression", "gas_pressure", "friction") for a in ("--candidate", c)],
-                 "--noise-rms", str(NOISE), "--no-progress", "--out", str(out)])
+                 "--noise-rms", str(NOISE), "--params", str(files / "disc_valves.toml"), "--no-progress",
+                 "--out", str(out)])
     printed = capsys.readouterr().out
     assert code == 0
-    assert "diagnosis: base compression valve flow scale −20" in printed and "moved" in printed
+    assert "diagnosis: base compression valve bleed −20" in printed and "moved" in printed
     data = json.loads((out / "diagnosis.json").read_text())
     assert data["moved"] == [BLEED, GAS]
     assert {p.name for p in out.glob("diagnosis_*.png")} == {"diagnosis_changes.png", "diagnosis_psd.png",

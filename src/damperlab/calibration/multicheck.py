@@ -31,7 +31,7 @@ import dataclasses
 import numpy as np
 from scipy import linalg, stats
 
-from .lackoffit import ALPHA, _project_out, bin_correlation, lack_of_fit, noise_bootstrap
+from .lackoffit import ALPHA, bin_correlation, lack_of_fit, noise_bootstrap
 from .multitest import FV_MIN_EFFECT, MultiProblem
 from .uncertainty import parameter_uncertainty
 
@@ -69,29 +69,41 @@ def analyse(problem: MultiProblem, u, jacobian, residual, extras, *, covariance:
     J = np.asarray(jacobian, dtype=float)
     r = np.asarray(residual, dtype=float)
     rng = np.random.default_rng(seed)
-    per_test, stacked_draws, blocks_c = {}, [], []
+    raw_draws, blocks_c = [], []
+    for k, b in enumerate(problem.blocks):  # each test's own noise-only residuals (raw units), where known
+        m_t = b.rows.stop - b.rows.start
+        if b.kind == "random":
+            p = b.problem
+            blocks_c.append(bin_correlation(m_t, p.n_samples - p.model.first_sample, p.welch))
+            raw_draws.append(noise_bootstrap(p.model, extras[k], p.model.noise_floor, draws, seed + k)
+                             if b.test.noise_floor > 0 else None)
+        else:
+            blocks_c.append(np.eye(m_t))
+            raw_draws.append(rng.standard_normal((draws, m_t)) if b.test.force_noise is not None else None)
+    # what the joint fit leaves of stacked noise: d − J J⁺ d (tests without a noise model contribute none)
+    stacked = np.hstack([np.zeros((draws, b.rows.stop - b.rows.start)) if d is None else d * b.factor
+                         for b, d in zip(problem.blocks, raw_draws)])
+    left, sv, _ = np.linalg.svd(J, full_matrices=False)
+    left = left[:, sv > (sv[0] * 1e-10 if sv.size and sv[0] > 0 else np.inf)]
+    null = stacked - (stacked @ left) @ left.T
+    leverage = np.sum(left ** 2, axis=1)
+    per_test = {}
     for k, b in enumerate(problem.blocks):
         rows, cols = b.rows, b.columns
         j_t = J[rows][:, cols] / b.factor
         r_t = r[rows] / b.factor
         m_t = len(r_t)
-        draws_t = None
+        draws_t, c_t = raw_draws[k], blocks_c[k]
+        null_t = None if draws_t is None else null[:, rows] / b.factor
         if b.kind == "random":
             p = b.problem
-            used = p.n_samples - p.model.first_sample
-            c_t = bin_correlation(m_t, used, p.welch)
-            if b.test.noise_floor > 0:
-                draws_t = noise_bootstrap(p.model, extras[k], p.model.noise_floor, draws, seed + k)
-            verdict = lack_of_fit(r_t, j_t, n_samples=used, welch=p.welch, bootstrap=draws_t)
+            # the observed residual is already the joint fit's: nothing more is projected out of it
+            verdict = lack_of_fit(r_t, np.zeros((m_t, 0)), n_samples=p.n_samples - p.model.first_sample,
+                                  welch=p.welch, bootstrap=null_t)
             threshold = min_effect
         else:
-            c_t = np.eye(m_t)
-            if b.test.force_noise is not None:
-                draws_t = rng.standard_normal((draws, m_t))
-            verdict = fv_lack_of_fit(r_t, j_t, b)
+            verdict = fv_lack_of_fit(r_t, b, dof=m_t - float(np.sum(leverage[rows])))
             threshold = FV_MIN_EFFECT
-        blocks_c.append(c_t)
-        stacked_draws.append(None if draws_t is None else draws_t * b.factor)
         cov_t = covariance if covariance != "bootstrap" or draws_t is not None else "robust"
         unc_t = parameter_uncertainty(j_t, r_t, tuple(problem.unknowns[i] for i in cols), u[cols], level=level,
                                       covariance=cov_t, min_effect=threshold, bootstrap=draws_t,
@@ -102,7 +114,7 @@ def analyse(problem: MultiProblem, u, jacobian, residual, extras, *, covariance:
                             "insensitive": {problem.unknowns[i].path: bool(e < threshold) for i, e in zip(cols, effect)},
                             "identifiable": {problem.unknowns[i].path: bool(f)
                                              for i, f in zip(cols, unc_t.identifiable)}}
-    bootstrap = np.hstack(stacked_draws) if all(d is not None for d in stacked_draws) else None
+    bootstrap = stacked if all(d is not None for d in raw_draws) else None
     joint = parameter_uncertainty(J, r, problem.unknowns, u, level=level, covariance=covariance, min_effect=0.0,
                                   bootstrap=bootstrap if covariance == "bootstrap" else None,
                                   bin_correlation=linalg.block_diag(*blocks_c))
@@ -131,29 +143,30 @@ def analyse(problem: MultiProblem, u, jacobian, residual, extras, *, covariance:
     return {"uncertainty": joint, "per_test": per_test, "identifiability": identifiability}
 
 
-def fv_lack_of_fit(r_t, j_t, block, alpha: float = ALPHA) -> dict:
+def fv_lack_of_fit(r_t, block, *, dof: float, alpha: float = ALPHA) -> dict:
     """Lack of fit of one F–v test (see the module notes); keys as
-    :func:`~damperlab.calibration.lackoffit.lack_of_fit` plus ``outside`` and ``points``."""
+    :func:`~damperlab.calibration.lackoffit.lack_of_fit` plus ``outside`` and ``points``.
+
+    ``dof``: the test's residual degrees of freedom under the joint fit, m − tr(H_tt) (H the
+    stacked hat matrix)."""
     model = block.fv
     sigma = model.sigma
     tolerance = np.ravel(np.column_stack([model.target.rebound_tolerance, model.target.compression_tolerance]))
     deviation = -np.asarray(r_t) * sigma  # F_model - F_target(v_reached) [N]
     outside = int(np.count_nonzero(np.abs(deviation) > tolerance))
-    m, n = j_t.shape
+    m = len(r_t)
     rms = float(np.sqrt(np.mean(np.asarray(r_t) ** 2)))
     out = {"alpha": float(alpha), "residual_rms": rms, "points": int(m), "outside": outside,
            "max_deviation": float(np.max(np.abs(deviation))), "draws": 0}
     band = f"{outside} of {m} peak forces outside the target's tolerance band"
     if block.test.force_noise is not None:
-        r_fit = _project_out(j_t, np.asarray(r_t)[None, :])[0]
-        rank = int(np.linalg.matrix_rank(j_t)) if j_t.size else 0
-        dof = max(m - rank, 1)
-        q = float(r_fit @ r_fit)
+        dof = max(float(dof), 1.0)
+        q = float(np.sum(np.asarray(r_t) ** 2))
         p = float(stats.chi2.sf(q, dof))
         threshold = float(stats.chi2.isf(alpha, dof))
         ratio = float(np.sqrt(q / dof))
         out.update(method=f"chi-square: peak-force residuals in units of the stated force noise "
-                          f"({block.test.force_noise:g} N), {dof} degrees of freedom",
+                          f"({block.test.force_noise:g} N), {dof:.1f} degrees of freedom left by the joint fit",
                    statistic=q, threshold=threshold, p_value=p, noise_rms=1.0, ratio=ratio)
         if q > threshold:
             out.update(verdict="model discrepancy", trustworthy=False,

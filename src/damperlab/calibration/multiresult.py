@@ -139,8 +139,8 @@ class MultiCalibrationResult:
                     recorded = json.loads(recorded)
                 except ValueError:
                     recorded = None
-            for unknown in problem.unknowns:
-                if unknown.test in (None, b.name) and isinstance(recorded, dict) and unknown.parameter in recorded:
+            for unknown in (problem.unknowns[i] for i in b.columns):
+                if isinstance(recorded, dict) and unknown.parameter in recorded:
                     known.setdefault(unknown.path, float(recorded[unknown.parameter]))
         for key, value in (truth or {}).items():
             for unknown in problem.unknowns:

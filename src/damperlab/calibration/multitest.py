@@ -5,8 +5,12 @@ Each :class:`CalibrationTest` contributes its own residual vector r_t:
 ``random``
     Eq. 19 (log10 measured minus log10 model rod-acceleration PSD over the test's band) of the
     replayed measurement, exactly as :class:`~damperlab.calibration.problem.CalibrationProblem`.
-    Noise scale s_t = √ψ′(K_eff)/ln 10, the largest scatter that additive noise can leave in
-    a log10 Welch bin of this record (:func:`~damperlab.calibration.lackoffit.log10_variance_bound`).
+    Noise scale s_t: with the sensor's noise floor given, the rms scatter of the log10 PSD
+    that fresh noise of that floor leaves on the measured signal (64 records,
+    :func:`~damperlab.calibration.lackoffit.noise_bootstrap`; where noise dominates a bin
+    this is up to √2 too large, as the measured record already holds noise); without it
+    √ψ′(K_eff)/ln 10, the largest scatter that additive noise can leave in a log10 Welch bin
+    of this record (:func:`~damperlab.calibration.lackoffit.log10_variance_bound`).
 ``fv``
     Peak forces of an F–v ladder, per point and direction (:func:`damperlab.fv.quick.fv_peaks`
     at the target's velocities), against the target interpolated at the velocity each point
@@ -35,10 +39,11 @@ from ..errors import InputError
 from ..measurement import Measurement, read_measurement
 from ..parameters import Parameters, default_parameters, flatten, replace
 from .free import FreeParameter, free_parameters
-from .lackoffit import log10_variance_bound
+from .lackoffit import log10_variance_bound, noise_bootstrap
 from .problem import CalibrationProblem
 
 KINDS = ("random", "fv")
+SCALE_DRAWS = 64  # noise records that set a random test's noise scale (no model run)
 FV_MIN_EFFECT = 0.1  # whole-range rms change of F–v peak forces [in sigma] below which a parameter is insensitive [J]
 
 
@@ -276,7 +281,9 @@ class MultiProblem:
                     raise InputError(f"test {test.name}: sets {u.parameter}, which is a shared free parameter; "
                                      "make it per-test (per_test) or do not set it")
             params_t = replace(self.parameters, test.set, source=f"test {test.name}") if test.set else self.parameters
-            columns = [i for i, u in enumerate(self.unknowns) if u.test in (None, test.name)]
+            own = {u.parameter for u in self.unknowns if u.test == test.name}
+            columns = [i for i, u in enumerate(self.unknowns)
+                       if u.test == test.name or (u.test is None and u.parameter not in own)]
             block = self._block(test, params_t, columns, substeps, newton_tol)
             m = len(block.data)
             block.rows = slice(start, start + m)
@@ -327,7 +334,12 @@ class MultiProblem:
             except InputError as exc:
                 raise InputError(f"test {test.name}: {exc}") from None
             used = problem.n_samples - problem.model.first_sample
-            scale = float(np.sqrt(log10_variance_bound(used, problem.welch)))
+            if test.noise_floor > 0:  # the scatter the sensor noise leaves at this record's own signal level
+                measured = np.asarray(problem.measurement["rod_acceleration"][:problem.n_samples], dtype=float)
+                draws = noise_bootstrap(problem.model, measured, problem.model.noise_floor, SCALE_DRAWS, 0)
+                scale = float(np.sqrt(np.mean(draws ** 2)))
+            else:
+                scale = float(np.sqrt(log10_variance_bound(used, problem.welch)))
             source = str(measurement.metadata.get("source", "in memory"))
             return TestBlock(test, slice(0), math.sqrt(test.weight) / scale, scale, problem.measured_log_psd,
                              list(columns), problem=problem, source=source)
@@ -415,7 +427,7 @@ class MultiProblem:
         """The parameter set of one test (its ``set`` and its copies) at ``u``; None: the shared set."""
         updates = self.updates(u)
         changes = {} if test is None else dict(self.block(test).test.set)
-        for k in self.unknowns:
+        for k in sorted(self.unknowns, key=lambda k: k.test is not None):  # a test's own copy last: it wins
             if k.test is None or k.test == test:
                 changes[k.parameter] = updates[k.path]
         return replace(self.parameters, changes, source=source)

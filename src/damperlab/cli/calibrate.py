@@ -5,6 +5,12 @@ Writes into ``--out``: ``calibrated.toml`` (use it with ``--params`` in any comm
 histories), ``calibration_signals.nc`` and the figures ``calibration_*.png``; prints the
 summary. A model discrepancy found by the lack-of-fit test is printed as a warning (also on
 stderr); the exit code stays 0, as the files are still written.
+
+Several tests in one problem (:func:`damperlab.calibrate_tests`): repeat ``--measurement``
+(random tests), add ``--target`` (F–v ladder targets), or give ``--problem FILE.toml`` for the
+full form (tests, weights, per-test settings, free and per-test parameters; keys in
+:mod:`damperlab.calibration.problemfile`). It writes ``calibrated.toml``,
+``calibration_multi.json``, ``calibrated@<test>.toml`` and ``calibration_multi_*.png``.
 """
 
 from __future__ import annotations
@@ -34,9 +40,21 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "calibrate", help="calibrate the model to a measured (or synthetic) rod-acceleration spectrum",
         description=__doc__.splitlines()[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("--measurement", metavar="FILE", required=True,
+    parser.add_argument("--measurement", metavar="FILE", action="append", default=[],
                         help="measurement file (CSV, MAT, HDF5, netCDF, TDMS, RPC-III, LVM, MDF4, UFF 58); "
-                             "map its columns with --channel")
+                             "map its columns with --channel; repeat it for a multi-test calibration (one random "
+                             "test each)")
+    parser.add_argument("--target", metavar="FILE", action="append", default=[],
+                        help="F-v target (CSV, TOML, or a saved F-v result .json/.nc) added as an F-v ladder test "
+                             "(repeatable): a multi-test calibration")
+    parser.add_argument("--problem", metavar="FILE.toml",
+                        help="multi-test problem file: tests, weights, per-test settings, free and per-test "
+                             "parameters (keys in the README); its keys win over the options")
+    parser.add_argument("--per-test", metavar="PATH", action="append", default=[],
+                        help="free parameter with one unknown per test, named PATH@TEST (multi-test; repeatable)")
+    parser.add_argument("--force-noise", type=float, metavar="N",
+                        help="1-sigma noise of the --target peak forces [N] (default: residuals scaled by the "
+                             "target's tolerance)")
     parser.add_argument("--free", metavar="PATH[:LO:HI[:log]]", action="append", default=[],
                         help="free parameter with bounds, e.g. damper.topmount.damping:0.5:50 or "
                              "rig.actuator.leakage_area:1e-13:1e-9:log; a bare Table 3 path takes its Table 3 "
@@ -71,6 +89,15 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Calibrate as selected by ``args``; write results and figures; return the exit code."""
+    if args.problem or args.target or len(args.measurement) > 1:
+        from .calibrate_multi import run_multi
+
+        return run_multi(args)
+    if not args.measurement:
+        raise InputError("calibrate needs --measurement FILE (or several, --target, or --problem FILE.toml)")
+    if args.per_test or args.force_noise is not None:
+        raise InputError("--per-test and --force-noise need a multi-test calibration (several --measurement, "
+                         "--target or --problem)")
     free = [FreeParameter.parse(spec) for spec in args.free] or None
     start = parse_assignments(args.start, "--start")
     params = parameters_from_args(args)
@@ -91,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
         bar.set_postfix_str(f"best cost {best_cost:.4g}", refresh=False)
         bar.update(evaluations - bar.n)
 
-    measurement = read_measurement_from_args(args, args.measurement)
+    measurement = read_measurement_from_args(args, args.measurement[0])
     drive_channel = replayed_channel(args, measurement)
     noise_floor = args.noise_floor
     if args.noise_rms is not None:

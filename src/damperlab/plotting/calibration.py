@@ -179,4 +179,135 @@ def calibration_figures(result, directory, *, dpi: int = 120) -> list[Path]:
     return paths
 
 
-__all__ = ["calibration_figures", "correlation_figure", "psd_figure", "time_figure", "trajectory_figure"]
+# --------------------------------------------------------------------------- multi-test calibration
+
+def _test_entry(result, test: str) -> dict:
+    return next(t for t in result.problem["tests"] if t["name"] == test)
+
+
+def _verdict_title(result, test: str) -> tuple[str, str]:
+    verdict = result.lack_of_fit.get(test, {})
+    bad = verdict.get("trustworthy") is False
+    return ("LACK OF FIT: " if bad else "") + verdict.get("message", "")[:110], ESTIMATE if bad else MEASURED
+
+
+def multi_psd_figure(result, test: str):
+    """One random test of a :class:`~damperlab.calibration.MultiCalibrationResult`: measured vs model
+    PSD at the start and the joint estimate (top) and the eq. 19 residual (bottom), with its
+    own lack-of-fit verdict."""
+    overlay = result.overlays[test]
+    f = np.asarray(overlay["frequency"])
+    fig = _figure(8.0, 5.5)
+    top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=[3, 1.3])
+    top.semilogy(f, overlay["measured"], color=MEASURED, lw=1.6, label=f"test {test}")
+    top.semilogy(f, overlay["start"], color=START, lw=1.1, ls="--", label="model, a-priori start")
+    top.semilogy(f, overlay["estimate"], color=ESTIMATE, lw=1.1, label=f"model, joint estimate ({result.method})")
+    top.set_ylabel("rod acceleration PSD [(m/s²)²/Hz]")
+    top.legend(fontsize=8)
+    top.grid(True, which="both", alpha=0.3)
+    top.set_title(f"Test {test} (random, weight {_test_entry(result, test)['weight']:g}): rod-acceleration spectrum")
+    measured = np.log10(np.asarray(overlay["measured"]))
+    for key, colour, label in (("start", START, "start"), ("estimate", ESTIMATE, "joint estimate")):
+        bottom.plot(f, measured - np.log10(np.asarray(overlay[key])), color=colour, lw=1.0, label=label)
+    bottom.axhline(0.0, color=MEASURED, lw=0.6)
+    title, colour = _verdict_title(result, test)
+    bottom.set_title(title, fontsize=8, color=colour)
+    bottom.set_xlabel("frequency [Hz]")
+    bottom.set_ylabel("ε = log10(meas/model) [-]")
+    bottom.legend(fontsize=8)
+    bottom.grid(True, alpha=0.3)
+    return fig
+
+
+def multi_fv_figure(result, test: str):
+    """One F–v test of a multi-test result: target peak forces with their tolerance bands, and the
+    model's peak forces at the start and the joint estimate, against peak velocity (rebound-positive)."""
+    overlay = result.overlays[test]
+    target = overlay["target"]
+    fig = _figure(7.0, 4.8)
+    ax = fig.subplots()
+    for direction, sign in (("rebound", 1.0), ("compression", -1.0)):
+        v = sign * np.asarray(target[f"{direction}_velocity"])
+        ax.errorbar(v, target[f"{direction}_force"], yerr=target[f"{direction}_tolerance"], fmt="o", color=MEASURED,
+                    ms=4, capsize=3, label="target ± tolerance" if direction == "rebound" else None)
+        for key, colour, style, label in (("start", START, "--", "model, a-priori start"),
+                                          ("estimate", ESTIMATE, "-", f"model, joint estimate ({result.method})")):
+            peaks = overlay[key]
+            ax.plot(peaks[f"{direction}_velocity"], peaks[f"{direction}_force"], color=colour, ls=style, marker=".",
+                    label=label if direction == "rebound" else None)
+    ax.axhline(0.0, color=MEASURED, lw=0.5)
+    ax.axvline(0.0, color=MEASURED, lw=0.5)
+    ax.set_xlabel("peak velocity [m/s] (rebound > 0)")
+    ax.set_ylabel("peak force [N] (rebound > 0)")
+    title, colour = _verdict_title(result, test)
+    ax.set_title(f"Test {test} (F-v ladder): {title}", fontsize=8, color=colour)
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    return fig
+
+
+def multi_intervals_figure(result):
+    """Each unknown's joint estimate and interval relative to its bound range, the truth when known,
+    and its identifiability status (jointly, or per test)."""
+    n = len(result.names)
+    fig = _figure(8.0, 1.2 + 0.55 * n)
+    ax = fig.subplots()
+    for i, (name, unknown) in enumerate(zip(result.names, result.unknowns)):
+        lo, hi = (float(unknown.to_unit(x)) for x in result.intervals[name])
+        y = n - 1 - i
+        status = result.status[name]
+        colour = ESTIMATE if status == "not identifiable" else START if status == "identifiable only jointly" \
+            else MEASURED
+        ax.plot([lo, hi], [y, y], color=colour, lw=3, solid_capstyle="butt")
+        ax.plot(float(unknown.to_unit(result.values[name])), y, "o", color=colour)
+        if result.truth and name in result.truth:
+            ax.plot(float(unknown.to_unit(result.truth[name])), y, "x", color=MEASURED, ms=8,
+                    label="truth" if i == 0 else None)
+        ax.text(1.02, y, status, fontsize=7, va="center", color=colour, transform=ax.get_yaxis_transform())
+    ax.set_yticks(range(n), [f"{name} [{u.unit}]" for name, u in zip(result.names, result.unknowns)][::-1],
+                  fontsize=7)
+    ax.set_xlim(-0.02, 1.02)
+    ax.set_xlabel("position in the bound range (unit coordinate) [-]")
+    ax.set_title(f"Joint estimates and {result.uncertainty.level:.0%} intervals over {len(result.tests)} tests",
+                 fontsize=9)
+    ax.grid(True, axis="x", alpha=0.3)
+    if result.truth:
+        ax.legend(fontsize=8, loc="lower left")
+    return fig
+
+
+def multi_calibration_figures(result, directory, *, dpi: int = 120) -> list[Path]:
+    """Write the multi-test figures as PNG into ``directory``; return their paths.
+
+    Files: ``calibration_multi_<test>.png`` per test (PSD or F–v overlay),
+    ``calibration_multi_intervals.png``, ``calibration_multi_correlation.png``.
+    """
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    figures = [(f"multi_{test}", (multi_psd_figure if result.overlays[test]["kind"] == "random"
+                                  else multi_fv_figure)(result, test)) for test in result.tests]
+    figures.append(("multi_intervals", multi_intervals_figure(result)))
+    figures.append(("multi_correlation", correlation_figure(_CorrelationView(result))))
+    paths = []
+    for name, fig in figures:
+        path = directory / f"calibration_{name}.png"
+        save_figure_file(fig, path, dpi=dpi)
+        paths.append(path)
+    return paths
+
+
+class _CorrelationView:
+    """What :func:`correlation_figure` reads, from a multi-test result (names with their test)."""
+
+    def __init__(self, result):
+        class _Named:
+            def __init__(self, name):
+                self.name = name.rsplit(".", 1)[-1]
+
+        self.uncertainty = result.uncertainty
+        self.free = [_Named(name) for name in result.names]
+        self.synthetic = bool(result.truth)
+
+
+__all__ = ["calibration_figures", "correlation_figure", "multi_calibration_figures", "multi_fv_figure",
+           "multi_intervals_figure", "multi_psd_figure", "psd_figure", "time_figure", "trajectory_figure"]

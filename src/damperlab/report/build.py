@@ -18,6 +18,7 @@ from .blocks import Figures, Numbering
 from .collect import find_outputs, find_parameter_sets
 from .diagnosis import diagnosis_section
 from .images import BUDGET, fit_budget
+from .multitest import multitest_section
 from .runs import fv_section, simulate_section
 from .sections import SECTION_ORDER, data_section, parameter_section, provenance_section
 from .story import Story
@@ -28,7 +29,7 @@ from .warmup import warmup_section
 DEFAULT_TITLE = "damperlab report"
 BUILDERS = {"simulate": simulate_section, "calibrate": calibrate_section, "sensitivity": sensitivity_section,
             "fv": fv_section, "optimize": optimize_section, "warmup": warmup_section,
-            "diagnose": diagnosis_section, "valves": valves_section}
+            "diagnose": diagnosis_section, "valves": valves_section, "calibrate_multi": multitest_section}
 
 
 def _environment():

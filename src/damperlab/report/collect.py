@@ -19,7 +19,8 @@ from ..parameters import Parameters, load_parameters, parameter_hash
 #: JSON file that marks each kind of output folder, most specific first: a folder holding
 #: several of them is reported as the first kind it matches.
 KIND_FILES = {"diagnose": "diagnosis.json", "optimize": "optimize.json", "warmup": "warmup.json", "valves": "valves.json", "fv": "fv.json", "sensitivity": "sensitivity.json",
-              "calibrate": "calibration.json", "simulate": "summary.json"}
+              "calibrate_multi": "calibration_multi.json", "calibrate": "calibration.json",
+              "simulate": "summary.json"}
 SEARCH_DEPTH = 2  # levels of subfolders searched below a folder named by the user
 
 

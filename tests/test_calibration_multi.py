@@ -1,0 +1,264 @@
+"""Multi-test calibration (issue 12 item 3): random tests at two amplitudes and temperatures plus an F–v ladder.
+
+Truth known (virtual rig): the rebound valve's flow scale and laminar share. At the table's
+reference temperature (309 K) the laminar share has no effect; at 340 K only the product of
+flow scale and temperature factor counts: the share is identifiable from no test alone, but from
+the set. Short records (2.5 s) and two or three unknowns keep it fast.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+import damperlab as dl
+from damperlab.calibration import CalibrationTest, MultiCalibrationResult, calibrate_tests
+from damperlab.cli import main as cli_main
+from damperlab.errors import InputError
+from damperlab.fv.quick import fv_peaks
+from damperlab.fv.target import FVTarget
+from damperlab.spectra import white_noise_psd
+from damperlab.synthesize import synthesize, write_measurement
+
+SCALE = "damper.valves.piston_rebound.flow_scale"
+SHARE = "damper.valves.piston_rebound.laminar_share"
+HEAT = "damper.thermal.heat_transfer_coefficient"  # no effect within seconds: not identifiable from the set
+ZETA = "rig.servo_valve.damping_ratio"
+TRUE = {SCALE: 1.3, SHARE: 0.5}
+TEMPERATURE = "test.initial_temperature"
+FORCE_NOISE = 10.0  # N, 1 sigma
+
+
+@pytest.fixture(scope="module")
+def prior():
+    return dl.replace(dl.default_parameters(), {"damper.thermal.enabled": True})
+
+
+@pytest.fixture(scope="module")
+def truth(prior):
+    return dl.replace(prior, TRUE)
+
+
+def random_test(params, name, rms, temperature, seed, noise, duration=2.5, **changes):
+    p = dl.replace(params, {TEMPERATURE: temperature, **changes})
+    m = synthesize(p, dl.RandomDrive(duration=duration, seed=seed, rms=rms), noise=noise, seed=seed)
+    return CalibrationTest(name, "random", measurement=m, set={TEMPERATURE: temperature},
+                           noise_floor=white_noise_psd(noise, m.sample_rate))
+
+
+def ladder_target(params, seed=5, name="ladder"):
+    peaks = fv_peaks(params, "quick")
+    rng = np.random.default_rng(seed)
+    n = len(peaks["rebound_force"])
+    return FVTarget(tuple(peaks["rebound_velocity"]), tuple(peaks["rebound_force"] + FORCE_NOISE * rng.standard_normal(n)),
+                    (50.0,) * n, tuple(-peaks["compression_velocity"]),
+                    tuple(peaks["compression_force"] + FORCE_NOISE * rng.standard_normal(n)), (50.0,) * n, name=name)
+
+
+@pytest.fixture(scope="module")
+def tests(truth):
+    # 1 mm rms at the reference temperature, 3 mm rms hot (noisier sensor), one F–v ladder
+    return [random_test(truth, "small", 0.001, 309.0, 1, 0.05), random_test(truth, "large", 0.003, 340.0, 2, 0.4),
+            CalibrationTest("ladder", "fv", target=ladder_target(truth), force_noise=FORCE_NOISE)]
+
+
+@pytest.fixture(scope="module")
+def joint(tests, prior):
+    return calibrate_tests(tests, prior, free=[f"{SCALE}:0.5:2", f"{SHARE}:0:1"], truth=TRUE)
+
+
+def test_shared_parameters_recovered_within_joint_intervals(joint):
+    assert joint.names == [SCALE, SHARE]
+    assert joint.uncertainty.covariance == "bootstrap"  # every test's noise is known
+    start = {SCALE: 1.0, SHARE: 0.3}
+    for name, true in TRUE.items():
+        lo, hi = joint.intervals[name]
+        assert lo <= true <= hi, (name, joint.values[name], lo, hi)
+        assert abs(joint.values[name] - true) < 0.2 * abs(start[name] - true)  # it moved, most of the way
+        assert hi - lo < 0.1 * abs(true)
+    assert joint.fit["cost"] < 0.01 * joint.fit["cost_start"]
+    for name in joint.tests:
+        assert joint.lack_of_fit[name]["trustworthy"] is True, joint.lack_of_fit[name]["message"]
+    assert joint.trustworthy is True
+    assert joint.correlation.shape == (2, 2) and abs(joint.correlation[0, 1]) < 1
+
+
+def test_identifiable_only_jointly(joint):
+    assert joint.status[SCALE] == "identifiable"
+    assert joint.identifiability[SCALE]["per_test"]["small"] is True
+    assert joint.status[SHARE] == "identifiable only jointly"
+    assert not any(joint.identifiability[SHARE]["per_test"].values())  # no single test identifies it
+    assert joint.identifiable[SHARE]
+    text = joint.summary()
+    assert "IDENTIFIABLE ONLY JOINTLY" in text and "test ladder (fv" in text
+
+
+def test_result_round_trips_and_overlays(joint, tmp_path):
+    paths = joint.save(tmp_path / "multi")
+    assert {p.name for p in paths.values()} >= {"calibrated.toml", "calibration_multi.json", "calibrated@small.toml"}
+    data = json.loads((tmp_path / "multi" / "calibration_multi.json").read_text())
+    assert data["uncertainty"]["parameters"][SHARE]["status"] == "identifiable only jointly"
+    assert data["uncertainty"]["parameters"][SCALE]["truth_inside_interval"] is True
+    back = MultiCalibrationResult.load(tmp_path / "multi")
+    assert back.values == pytest.approx(joint.values) and back.status == joint.status
+    assert back.parameters_for("large").test.initial_temperature == 340.0
+    assert dl.flatten(back.parameters)[SCALE] == pytest.approx(joint.values[SCALE])
+    fv = joint.overlays["ladder"]
+    assert fv["kind"] == "fv" and len(fv["estimate"]["rebound_force"]) == 5
+    # at the estimate the ladder's forces sit within a few force-noise sigmas of the target
+    assert np.max(np.abs(np.subtract(fv["estimate"]["rebound_force"], fv["target"]["rebound_force"]))) < 5 * FORCE_NOISE
+    assert "<pre>" in joint._repr_html_() and json.loads(joint.to_json())["kind"] == "multi-test calibration"
+
+
+def test_per_test_lack_of_fit_flags_the_odd_test_and_per_test_unknowns_absorb_it():
+    """Two precise tests at the truth and a noisier one made with another servo-valve damping ratio."""
+    base = dl.default_parameters()
+    truth = dl.replace(base, {ZETA: 1.2})
+    tests = []
+    for name, rms, seed, zeta, noise in (("a", 0.002, 11, 1.2, 0.01), ("b", 0.002, 12, 1.2, 0.01),
+                                         ("odd", 0.001, 13, 1.8, 0.5)):
+        m = synthesize(dl.replace(truth, {ZETA: zeta}), dl.RandomDrive(duration=2.0, seed=seed, rms=rms),
+                       noise=noise, seed=seed)
+        tests.append(CalibrationTest(name, "random", measurement=m, noise_floor=white_noise_psd(noise, m.sample_rate)))
+    shared = calibrate_tests(tests, base, free=[ZETA], bootstrap_draws=100)
+    verdicts = shared.lack_of_fit
+    assert verdicts["odd"]["verdict"] == "model discrepancy"
+    assert verdicts["a"]["verdict"] == verdicts["b"]["verdict"] == "consistent"
+    assert shared.trustworthy is False
+    # the odd test's own copy of the ratio absorbs it; an insensitive parameter is not identifiable from the set
+    own = calibrate_tests(tests, base, free=[ZETA, f"{HEAT}:1:100"], per_test={ZETA: ["odd"]}, bootstrap_draws=100)
+    assert own.names == [f"{ZETA}@odd", ZETA, HEAT]
+    for name, true in ((f"{ZETA}@odd", 1.8), (ZETA, 1.2)):
+        lo, hi = own.intervals[name]
+        assert lo <= true <= hi, (name, own.values[name], lo, hi)
+        assert own.status[name] == "identifiable"
+    assert own.identifiability[f"{ZETA}@odd"]["per_test"] == {"a": None, "b": None, "odd": True}
+    assert all(v["trustworthy"] is True for v in own.lack_of_fit.values())
+    assert own.status[HEAT] == "not identifiable" and not own.identifiable[HEAT]
+    assert "NOT IDENTIFIABLE" in own.summary()
+
+
+def test_calibration_test_and_problem_errors(prior):
+    m = synthesize(prior, dl.RandomDrive(duration=1.0, seed=1))
+    with pytest.raises(InputError, match="kind 'sine'"):
+        CalibrationTest("x", "sine", measurement=m)
+    with pytest.raises(InputError, match="weight"):
+        CalibrationTest("x", measurement=m, weight=-1)
+    with pytest.raises(InputError, match="test name"):
+        CalibrationTest("a b", measurement=m)
+    good = CalibrationTest("x", measurement=m, discard=0.3)
+    with pytest.raises(InputError, match="given twice"):
+        calibrate_tests([good, good], prior, free=[ZETA])
+    with pytest.raises(InputError, match="per_test: 'nope'"):
+        calibrate_tests([good], prior, free=[ZETA], per_test=["nope"])
+    with pytest.raises(InputError, match="shared free parameter"):
+        calibrate_tests([CalibrationTest("x", measurement=m, discard=0.3, set={ZETA: 1.0})], prior, free=[ZETA])
+    with pytest.raises(InputError, match="not free"):
+        calibrate_tests([good], prior, free=[ZETA], start={"damper.topmount.damping": 3.0})
+
+
+# --- CLI ------------------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory, truth):
+    folder = tmp_path_factory.mktemp("multi")
+    paths = {}
+    for name, rms, temperature, seed in (("small", 0.001, 309.0, 1), ("large", 0.003, 309.0, 2)):
+        test = random_test(truth, name, rms, temperature, seed, 0.05, duration=2.0)
+        paths[name] = write_measurement(test.measurement, folder / f"{name}.csv")
+    target = ladder_target(truth)
+    lines = ['name = "ladder"', f"velocity = {list(target.velocities)}",
+             f"rebound_force = {list(target.rebound_force)}", f"compression_force = {list(target.compression_force)}",
+             "tolerance = [50.0, 50.0, 50.0, 50.0, 50.0]"]
+    paths["ladder"] = folder / "ladder.toml"
+    paths["ladder"].write_text("\n".join(lines) + "\n")
+    params = folder / "prior.toml"
+    dl.save_parameters(dl.replace(dl.default_parameters(), {"damper.thermal.enabled": True}), params)
+    paths["params"] = params
+    return paths
+
+
+def test_cli_two_measurements_and_a_target(files, tmp_path, capsys):
+    out = tmp_path / "cli"
+    code = cli_main(["calibrate", "--measurement", str(files["small"]), "--measurement", str(files["large"]),
+                     "--target", str(files["ladder"]), "--force-noise", str(FORCE_NOISE), "--params",
+                     str(files["params"]), "--free", f"{SCALE}:0.5:2", "--noise-rms", "0.05", "--max-iterations", "4",
+                     "--out", str(out), "--no-progress"])
+    assert code == 0, capsys.readouterr().err
+    data = json.loads((out / "calibration_multi.json").read_text())
+    assert [t["name"] for t in data["problem"]["tests"]] == ["small", "large", "ladder"]
+    assert [t["kind"] for t in data["problem"]["tests"]] == ["random", "random", "fv"]
+    assert data["values"][SCALE] == pytest.approx(1.3, abs=0.03)
+    for name in ("small", "large", "ladder", "intervals", "correlation"):
+        assert (out / f"calibration_multi_{name}.png").stat().st_size > 10_000
+    assert "multi-test calibration (3 tests" in capsys.readouterr().out
+
+
+def write_problem(folder, files, extra_test="", extra_top="", per_test="false"):
+    text = f'''parameters = "{files['params']}"
+max_iterations = 3
+{extra_top}
+[[free]]
+path = "{SCALE}"
+lower = 0.5
+upper = 2.0
+per_test = {per_test}
+
+[[test]]
+name = "small"
+kind = "random"
+file = "{files['small']}"
+noise_rms = 0.05
+discard = 0.4
+{extra_test}
+
+[[test]]
+name = "ladder"
+kind = "fv"
+file = "{files['ladder']}"
+weight = 2.0
+force_noise = {FORCE_NOISE}
+'''
+    path = folder / "problem.toml"
+    path.write_text(text)
+    return path
+
+
+def test_cli_problem_file_with_per_test_unknowns(files, tmp_path, capsys):
+    problem = write_problem(tmp_path, files, per_test='["small"]')
+    out = tmp_path / "p"
+    assert cli_main(["calibrate", "--problem", str(problem), "--out", str(out), "--no-progress",
+                     "--no-figures"]) == 0, capsys.readouterr().err
+    data = json.loads((out / "calibration_multi.json").read_text())
+    assert set(data["values"]) == {f"{SCALE}@small", SCALE}
+    assert data["problem"]["tests"][1]["weight"] == 2.0 and data["problem"]["tests"][0]["discard"] == 0.4
+    assert (out / "calibrated@small.toml").is_file()
+    for value in data["values"].values():
+        assert value == pytest.approx(1.3, abs=0.05)
+
+
+@pytest.mark.parametrize("extra_test, extra_top, match", [
+    ('colour = "red"', "", "unknown key 'colour'"),
+    ("weight = -1", "", "weight = -1 must be positive"),
+    ('band = "all"', "", "band = 'all'"),
+    ("force_noise = 3", "", "key 'force_noise' does not apply to a random test"),
+    ("", 'metod = "lm"', "unknown key 'metod' (did you mean 'method'?)"),
+    ("", "seed = -2", "seed = -2"),
+    ('[test.set]\n"test.initial_temprature" = 300', "", "test.initial_temprature"),
+])
+def test_bad_problem_files_are_one_line_errors(files, tmp_path, capsys, extra_test, extra_top, match):
+    problem = write_problem(tmp_path, files, extra_test=extra_test, extra_top=extra_top)
+    assert cli_main(["calibrate", "--problem", str(problem), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert match in err and str(problem) in err and "Traceback" not in err and len(err.splitlines()) == 1, err
+
+
+def test_bad_problem_file_missing_test_file_and_kind(files, tmp_path, capsys):
+    problem = write_problem(tmp_path, files)
+    problem.write_text(problem.read_text().replace('kind = "fv"', 'kind = "sine"'))
+    assert cli_main(["calibrate", "--problem", str(problem), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    assert "kind = 'sine' is not one of random, fv" in capsys.readouterr().err
+    problem.write_text(problem.read_text().replace('kind = "sine"', 'kind = "fv"').replace(str(files["ladder"]),
+                                                                                          "missing.toml"))
+    assert cli_main(["calibrate", "--problem", str(problem), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    assert "file = 'missing.toml': no such file" in capsys.readouterr().err

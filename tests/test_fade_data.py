@@ -1,0 +1,152 @@
+"""Fade from real heat-gun dyno runs and from synthetic records of known fade (damperlab.fv.fade)."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from damperlab.errors import InputError
+from damperlab.fv import fade_coefficient, fade_from_measurement
+from damperlab.measurement import Measurement, read_measurement
+from damperlab.synthesize import write_measurement
+
+HEAT_GUN = Path(__file__).parent / "data" / "dyno" / "heat_gun"
+LOW = HEAT_GUN / "t2_2_2_12_12_s5_n100_100psi_with_heat_gun.csv"
+HIGH = HEAT_GUN / "t2_3_3_24_24_s5_n100_100psi_with_heat_gun.csv"
+C0 = 273.15
+
+
+@pytest.fixture(scope="module")
+def runs():
+    return {path.stem[:12]: fade_from_measurement(path) for path in (LOW, HIGH)}
+
+
+def test_reader_reads_the_shipped_heat_gun_files():
+    for path, (t_min, t_max) in ((LOW, (35.0, 83.0)), (HIGH, (49.0, 84.0))):
+        m = read_measurement(path)
+        assert m.metadata["format"] == "dyno" and set(m.channels) == {"damper_force", "stroke", "temperature"}
+        assert m.sample_rate == 150.0 and 14000 < m.n_samples < 14500  # every second row of ~28,800
+        assert 0.036 < np.ptp(m["stroke"]) < 0.0385  # the rig's ≈ 37 mm stroke
+        t = m["temperature"] - C0
+        assert abs(t.min() - t_min) < 1.0 and abs(t.max() - t_max) < 1.0  # the stated 35→83 and 49→84 °C
+
+
+def test_per_cycle_table_has_about_100_cycles_over_the_stated_range(runs):
+    for name, (lo, hi) in (("t2_2_2_12_12", (36.0, 80.0)), ("t2_3_3_24_24", (55.0, 80.0))):
+        r = runs[name]
+        assert 95 <= r.n_cycles <= 100
+        t_lo, t_hi = r.temperature_range
+        assert t_lo - C0 < lo + 1.0 and t_hi - C0 > hi  # cycle means span the run's heating
+        assert np.all(np.abs(r.cycles["rebound_velocity"] - 0.126) < 0.005)  # s5: 5 in/s ≈ 0.127 m/s
+        for d in ("rebound", "compression"):
+            assert np.all(r.cycles[f"{d}_force"] > 0)
+            # gas removed: peak rebound = damping + gas, so damping < |peak| when the gas acts against it
+            assert np.allclose(r.cycles["rebound_force"], r.cycles["rebound_peak"] - r.cycles["gas_force"])
+            d_ = r.directions[d]
+            assert d_["lower"] < d_["per_K"] < d_["upper"]
+            assert d_["iid_lower"] < d_["per_K"] < d_["iid_upper"]
+
+
+def test_low_clicker_run_fades_in_both_directions(runs):
+    """Gas force removed per cycle, the 12_12 run loses damping force in both directions as it heats."""
+    r = runs["t2_2_2_12_12"]
+    for d in ("rebound", "compression"):
+        assert -0.5e-2 < r.directions[d]["per_K"] and r.directions[d]["upper"] < 0.0
+    raw = fade_from_measurement(LOW, gas="none")  # the raw compression peak also carries the growing gas force
+    assert raw.directions["compression"]["per_K"] < r.directions["compression"]["per_K"] - 0.1e-2
+
+
+def test_result_outputs(runs):
+    r = runs["t2_2_2_12_12"]
+    data = json.loads(r.to_json())
+    assert data["kind"] == "fade" and len(data["cycles"]["temperature"]) == r.n_cycles
+    assert data["directions"]["rebound"]["per_K"] == pytest.approx(r.directions["rebound"]["per_K"])
+    text = r.summary()
+    assert "rebound" in text and "compression" in text and "%/K" in text and "\n" in text
+    assert "<pre>" in r._repr_html_()
+
+
+def _synthetic(c, seed, cycles=60, drift=0.01, rho=0.8, source="synthetic_fade.csv", rate=150.0):
+    """A sine stroke whose damping force is scaled by (1 + c·(T − 310 K)) and by a slow AR(1) gain drift.
+
+    T rises from 305 to 355 K with a wiggle; the gas force (rebound-positive, so negative) grows with T.
+    """
+    rng = np.random.default_rng(seed)
+    f, a = 1.05, 0.0185
+    t = np.arange(int((cycles + 0.3) * rate / f)) / rate
+    x = 0.031 + a * np.sin(2 * np.pi * f * t)
+    v = 2 * np.pi * f * a * np.cos(2 * np.pi * f * t)
+    temperature = 305.0 + 50.0 * t / t[-1] + 3.0 * np.sin(2 * np.pi * t / 25.0)
+    e = np.zeros(int(cycles) + 3)
+    for k in range(1, len(e)):
+        e[k] = rho * e[k - 1] + drift * np.sqrt(1 - rho ** 2) * rng.standard_normal()
+    gain = 1 + np.interp(t * f, np.arange(len(e)), e)
+    damping = np.where(v > 0, 1600.0, 1000.0) * v / (1 + np.abs(v) / 0.3)
+    force = damping * (1 + c * (temperature - 310.0)) * gain - (40.0 + 0.2 * (temperature - 310.0))
+    force = force + 0.5 * rng.standard_normal(len(t))
+    return Measurement({"stroke": x, "damper_force": force, "temperature": temperature}, rate,
+                       {"stroke": "m", "damper_force": "N", "temperature": "K"}, {"source": source}, synthetic=True)
+
+
+def test_known_fade_is_recovered_within_its_interval():
+    c = -0.006
+    r = fade_from_measurement(_synthetic(c, seed=1), reference_temperature=310.0)
+    for d in ("rebound", "compression"):
+        got = r.directions[d]
+        assert got["lower"] < c < got["upper"]
+        assert got["upper"] - got["lower"] < 0.003  # informative: narrower than half the effect
+    exact = fade_from_measurement(_synthetic(c, seed=1, drift=0.0), reference_temperature=310.0, fit="linear")
+    for d in ("rebound", "compression"):
+        assert exact.directions[d]["per_K"] == pytest.approx(c, rel=0.03)
+    v = 2 * np.pi * 1.05 * 0.0185  # peak velocity of the synthetic stroke [m/s]
+    both = exact.directions["rebound"]["force_at_reference"] + exact.directions["compression"]["force_at_reference"]
+    assert both == pytest.approx(2600.0 * v / (1 + v / 0.3), rel=0.01)  # the sum does not depend on the gas force
+
+
+def test_interval_widens_for_correlated_cycles_and_covers():
+    """Cycle-to-cycle drift (AR(1), r = 0.8): the reported interval is wider than the independent-cycles one
+    and covers the truth in most seeds, where the independent-cycles one does not."""
+    c, seeds = -0.004, range(12)
+    hits = iid_hits = wider = 0
+    for seed in seeds:
+        d = fade_from_measurement(_synthetic(c, seed, drift=0.015), reference_temperature=310.0,
+                                  n_boot=500).directions["rebound"]
+        assert d["lower"] <= d["block_lower"] and d["upper"] >= d["block_upper"]  # the envelope
+        hits += d["lower"] < c < d["upper"]
+        iid_hits += d["iid_lower"] < c < d["iid_upper"]
+        wider += (d["upper"] - d["lower"]) > 1.5 * (d["iid_upper"] - d["iid_lower"])
+    assert wider == len(seeds) and hits >= 10 and iid_hits <= 9
+
+
+def test_fade_coefficient_of_exact_laws():
+    t = np.linspace(300.0, 350.0, 11)
+    assert fade_coefficient(t, 200.0 * (1 - 0.004 * (t - 320.0)), 320.0) == pytest.approx((-0.004, 200.0))
+    assert fade_coefficient(t, 200.0 * np.exp(-0.004 * (t - 320.0)), 320.0, "log-linear") == pytest.approx(
+        (-0.004, 200.0))
+
+
+def test_no_temperature_channel_is_one_line_input_error(tmp_path):
+    m = _synthetic(-0.005, 0)
+    path = write_measurement(Measurement({k: m[k] for k in ("stroke", "damper_force")}, m.sample_rate,
+                                         {"stroke": "m", "damper_force": "N"}, {"source": "x"}), tmp_path / "no_t.csv")
+    with pytest.raises(InputError) as err:
+        fade_from_measurement(path)
+    message = str(err.value)
+    assert "no_t.csv" in message and "'temperature'" in message and "\n" not in message
+
+
+@pytest.mark.parametrize("cycles", [0.6, 1.0])
+def test_one_cycle_is_one_line_input_error(tmp_path, cycles):
+    path = write_measurement(_synthetic(-0.005, 0, cycles=cycles), tmp_path / "short.csv")
+    with pytest.raises(InputError) as err:
+        fade_from_measurement(path)
+    message = str(err.value)
+    assert "short.csv" in message and "'stroke'" in message and "\n" not in message
+
+
+def test_bad_options_are_input_errors():
+    m = _synthetic(-0.005, 0, cycles=10)
+    for options in ({"fit": "quadratic"}, {"gas": "mean"}, {"level": 1.5}, {"n_boot": 10}, {"block": 0}):
+        with pytest.raises(InputError, match="synthetic_fade.csv"):
+            fade_from_measurement(m, **options)

@@ -27,9 +27,10 @@ for it:
 * the least-squares t interval with its variance inflated by (1 + r)/(1 − r), the AR(1)
   factor for a slowly varying regressor (r < 0 taken as 0).
 
-On synthetic records with AR(1) cycle-to-cycle drift (r = 0.8, 100 cycles) the block interval
-alone covered the truth in 80 % of 30 seeds, the inflated one in 90 %, the independent-cycles
-interval (reported beside them for contrast) in 53 %.
+On synthetic records with AR(1) cycle-to-cycle drift (r = 0.8, 100 cycles, 30 seeds) the
+reported interval covered the truth in 90 % of the seeds, the block bootstrap alone in 83 %,
+the independent-cycles interval (reported beside them for contrast) in 53 %
+(``benchmarks/fade_validation.py``).
 """
 
 from __future__ import annotations
@@ -54,10 +55,9 @@ GAS_HANDLING = ("reversal", "none")
 DIRECTIONS = ("rebound", "compression")
 MIN_CYCLES = 6  # cycles needed for a fit and a block bootstrap
 MIN_SPAN = 1.0  # temperature span of the cycles needed for a fade fit [K]
-CYCLE_KEYS = ("temperature", "rebound_force", "compression_force", "rebound_peak", "compression_peak", "gas_force",
-              "rebound_velocity", "compression_velocity")
 CYCLE_UNITS = {"temperature": "K", "rebound_force": "N", "compression_force": "N", "rebound_peak": "N",
-               "compression_peak": "N", "gas_force": "N", "rebound_velocity": "m/s", "compression_velocity": "m/s"}
+               "compression_peak": "N", "gas_force": "N", "rebound_velocity": "m/s", "compression_velocity": "m/s",
+               "amplitude": "m"}
 
 
 def fade_coefficient(temperature, force, reference_temperature: float, fit: str = "linear") -> tuple[float, float]:
@@ -153,7 +153,7 @@ class FadeResult:
         Per used cycle: ``temperature`` [K], ``rebound_force`` and ``compression_force`` (damping
         peaks, gas force removed, magnitudes) [N], ``rebound_peak`` and ``compression_peak``
         (peaks as measured, rebound-positive) [N], ``gas_force`` [N], ``rebound_velocity`` and
-        ``compression_velocity`` (peak magnitudes) [m/s].
+        ``compression_velocity`` (peak magnitudes) [m/s], ``amplitude`` (half the peak-to-peak stroke) [m].
     directions : dict of str → dict
         Per direction: ``per_K`` the fade coefficient c [1/K], ``lower``/``upper`` its block-bootstrap
         interval, ``iid_lower``/``iid_upper`` the independent-cycles interval, ``force_at_reference``
@@ -290,7 +290,8 @@ def fade_from_measurement(measurement: Measurement | str | Path, *, reference_te
                          f"least {MIN_CYCLES} after the {discard_cycles} discarded") from None
     ds = fv.dataset
     raw = {key: ds[f"cycle_{key}"].values[0] for key in ("temperature", "rebound_force", "compression_force",
-                                                          "gas_force", "rebound_velocity", "compression_velocity")}
+                                                          "gas_force", "rebound_velocity", "compression_velocity",
+                                                          "amplitude")}
     keep = np.isfinite(raw["temperature"]) & np.isfinite(raw["rebound_force"])
     keep &= np.arange(len(keep)) >= discard_cycles
     if gas == "reversal":
@@ -304,7 +305,8 @@ def fade_from_measurement(measurement: Measurement | str | Path, *, reference_te
     cycles = {"temperature": raw["temperature"], "rebound_force": raw["rebound_force"] - offset,
               "compression_force": -(raw["compression_force"] - offset), "rebound_peak": raw["rebound_force"],
               "compression_peak": raw["compression_force"], "gas_force": raw["gas_force"],
-              "rebound_velocity": raw["rebound_velocity"], "compression_velocity": -raw["compression_velocity"]}
+              "rebound_velocity": raw["rebound_velocity"], "compression_velocity": -raw["compression_velocity"],
+              "amplitude": raw["amplitude"]}
     span = float(np.ptp(cycles["temperature"]))
     if span < MIN_SPAN:
         raise InputError(f"{where}: channel {temperature_channel!r} spans {span:.3g} K over the cycles; a fade "

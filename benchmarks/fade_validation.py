@@ -1,0 +1,147 @@
+"""Fade of the real heat-gun dyno runs against the model's, and the laminar share that would match.
+
+For each shipped heat-gun run (tests/data/dyno/heat_gun/):
+
+1. measured: :func:`damperlab.fv.fade_from_measurement` — per-cycle damping peaks (peak minus the
+   cycle's gas force) against the cycle's mean sensor temperature, linear fade coefficient at the
+   run's mean temperature with its 95 % interval; also with the gas force left in;
+2. model: the fade programme's F–v runs (:func:`damperlab.programmes.fv_at_temperatures`,
+   thermal physics on) of the default damper at the run's stroke amplitude, at 0.8, 1 and 1.2× the
+   run's peak velocity and at five temperatures across the run's range; damping peaks (peak
+   minus gas force) interpolated at the run's peak velocity and fitted exactly as the measurement;
+3. the laminar share of the four main valves (piston rebound/compression, base compression/intake;
+   the rod guide stays 1.0) that reproduces each measured coefficient: the model's coefficient on a
+   scan of shares 0, 0.1, …, 1, the crossing interpolated linearly, then checked by a run at it.
+
+The model damper is the paper's car damper, not the student's: the share found says what
+viscous share the model's valves would need to fade as much, per kelvin of *sensor* temperature,
+with the model's oil; nothing more. Then a coverage check of the fade interval on synthetic
+records with AR(1) cycle-to-cycle drift.
+
+    python benchmarks/fade_validation.py [--shares 11] [--seeds 30] [--no-coverage]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+
+from damperlab import programmes  # noqa: E402
+from damperlab.fv import FVProgramme, fade_coefficient, fade_from_measurement  # noqa: E402
+from damperlab.parameters import default_parameters, replace  # noqa: E402
+
+HEAT_GUN = ROOT / "tests" / "data" / "dyno" / "heat_gun"
+RUNS = ("t2_2_2_12_12_s5_n100_100psi_with_heat_gun.csv", "t2_3_3_24_24_s5_n100_100psi_with_heat_gun.csv")
+VALVES = ("piston_rebound", "piston_compression", "base_compression", "base_intake")
+DIRECTIONS = ("rebound", "compression")
+
+
+def model_fade(params, measured, share=None, n_temperatures=5):
+    """Model fade coefficients [1/K] per direction at the run's velocity, amplitude and temperatures."""
+    if share is not None:
+        params = replace(params, {f"damper.valves.{v}.laminar_share": float(share) for v in VALVES})
+    lo, hi = measured.temperature_range
+    speed = float(np.mean([measured.directions[d]["velocity"] for d in DIRECTIONS]))
+    amplitude = float(np.mean(measured.cycles["amplitude"]))
+    programme = FVProgramme(velocities=(0.8 * speed, speed, 1.2 * speed), amplitude=amplitude, cycles=1,
+                            settle_cycles=0.5, name="heat-gun run")
+    results = programmes.fv_at_temperatures(params, np.linspace(lo, hi, n_temperatures), programme)
+    out = {}
+    for d in DIRECTIONS:
+        temps, forces = [], []
+        for r in results.values():
+            v = np.abs(r[f"{d}_velocity"])
+            damping = np.abs(r[f"{d}_force"] - r["gas_force"])
+            order = np.argsort(v)
+            forces.append(float(np.interp(measured.directions[d]["velocity"], v[order], damping[order])))
+            temps.append(float(np.mean(r["temperature"])))
+        c, f_ref = fade_coefficient(temps, forces, measured.reference_temperature)
+        out[d] = {"per_K": c, "force_at_reference": f_ref, "forces": forces, "temperatures": temps}
+    return out
+
+
+def crossing(shares, values, target):
+    """Share at which the scanned coefficient first crosses ``target`` (linear interpolation), or None."""
+    for k in range(len(shares) - 1):
+        a, b = values[k] - target, values[k + 1] - target
+        if a == 0:
+            return shares[k]
+        if a * b < 0:
+            return shares[k] + (shares[k + 1] - shares[k]) * a / (a - b)
+    return shares[-1] if values[-1] == target else None
+
+
+def validate(n_shares: int) -> None:
+    params = default_parameters()
+    default_share = params.damper.valves.piston_rebound.laminar_share
+    shares = list(np.linspace(0.0, 1.0, n_shares))
+    for name in RUNS:
+        start = time.perf_counter()
+        measured = fade_from_measurement(HEAT_GUN / name)
+        raw = fade_from_measurement(HEAT_GUN / name, gas="none")
+        lo, hi = measured.temperature_range
+        print(f"\n== {name}: {measured.n_cycles} cycles, sensor {lo - 273.15:.1f}-{hi - 273.15:.1f} degC, reference "
+              f"{measured.reference_temperature - 273.15:.1f} degC, amplitude "
+              f"{1e3 * np.mean(measured.cycles['amplitude']):.1f} mm")
+        default = model_fade(params, measured)
+        scan = [model_fade(params, measured, s) for s in shares]
+        for d in DIRECTIONS:
+            m, r = measured.directions[d], raw.directions[d]
+            values = [x[d]["per_K"] for x in scan]
+            print(f"{d:>11} at {m['velocity']:.4f} m/s: measured {100 * m['per_K']:+.3f} %/K "
+                  f"[{100 * m['lower']:+.3f}, {100 * m['upper']:+.3f}] (F_ref {m['force_at_reference']:.1f} N; "
+                  f"gas force left in: {100 * r['per_K']:+.3f} %/K); model (laminar share {default_share:g}) "
+                  f"{100 * default[d]['per_K']:+.3f} %/K (F_ref {default[d]['force_at_reference']:.1f} N)")
+            print(f"{'':>11} model vs laminar share: " + ", ".join(f"{s:.1f}: {100 * v:+.3f}"
+                                                                     for s, v in zip(shares, values)))
+            found = {}
+            for label, target in (("estimate", m["per_K"]), ("lower", m["lower"]), ("upper", m["upper"])):
+                found[label] = crossing(shares, values, target)
+            if found["estimate"] is None:
+                print(f"{'':>11} no laminar share in [0, 1] reproduces {100 * m['per_K']:+.3f} %/K (model range "
+                      f"{100 * min(values):+.3f} to {100 * max(values):+.3f} %/K)")
+                continue
+            check = model_fade(params, measured, found["estimate"])[d]["per_K"]
+            bounds = ", ".join(f"{k} {v:.3f}" if v is not None else f"{k} outside [0, 1]"
+                               for k, v in found.items() if k != "estimate")
+            print(f"{'':>11} laminar share reproducing it: {found['estimate']:.3f} (model there "
+                  f"{100 * check:+.3f} %/K); for the interval's ends: {bounds}")
+        print(f"({time.perf_counter() - start:.1f} s)")
+
+
+def coverage(seeds: int) -> None:
+    from test_fade_data import _synthetic
+
+    c = -0.004
+    print(f"\n== interval coverage, synthetic records of known fade {100 * c:+.1f} %/K, AR(1) gain drift, "
+          f"{seeds} seeds")
+    for cycles, rho in ((100, 0.8), (100, 0.5), (100, 0.0), (60, 0.8)):
+        hits = np.zeros(4)
+        for seed in range(seeds):
+            d = fade_from_measurement(_synthetic(c, seed, cycles=cycles, drift=0.015, rho=rho),
+                                      reference_temperature=310.0, n_boot=1000).directions["rebound"]
+            hits += [d[f"{k}lower"] < c < d[f"{k}upper"] for k in ("", "block_", "ar1_", "iid_")]
+        print(f"{cycles} cycles, r = {rho}: reported {hits[0] / seeds:.0%}, block bootstrap {hits[1] / seeds:.0%}, "
+              f"AR(1)-inflated {hits[2] / seeds:.0%}, independent cycles {hits[3] / seeds:.0%}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--shares", type=int, default=11, help="laminar shares scanned over [0, 1]")
+    parser.add_argument("--seeds", type=int, default=30, help="synthetic records per coverage case")
+    parser.add_argument("--no-coverage", action="store_true", help="skip the coverage check")
+    args = parser.parse_args()
+    validate(args.shares)
+    if not args.no_coverage:
+        coverage(args.seeds)
+
+
+if __name__ == "__main__":
+    main()

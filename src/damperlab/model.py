@@ -54,15 +54,17 @@ SIGNALS = {
 SIGNAL_NAMES = tuple(SIGNALS)
 N_SIGNALS = len(SIGNAL_NAMES)
 
-# Order of the constants vector read by ``evaluate`` (unpacked there line by line).
-CONSTANTS = ("bulk_modulus", "reference_density", "atmospheric_pressure", "gas_fraction", "rt_over_m",
+# Order of the constants vector read by ``evaluate`` (unpacked there line by line). The free-gas mass
+# fractions of the three chambers' emulsion are equal (the paper's ζ/(1 + ζ)) unless the gas physics moves
+# gas between the chambers (damperlab.condition); the last two are appended so the solver's indices stay put.
+CONSTANTS = ("bulk_modulus", "reference_density", "atmospheric_pressure", "rebound_gas_fraction", "rt_over_m",
              "rod_area", "compression_area", "rebound_area", "rebound_volume0", "compression_volume0",
              "reserve_volume", "oil_mass", "gas_mass", "moving_mass", "topmount_stiffness", "topmount_damping",
              "friction_force", "friction_velocity", "smoothing_pressure", "actuator_mass", "piston_area",
              "actuator_volume0", "actuator_friction", "actuator_bulk_modulus", "actuator_density",
              "leak_cd", "leak_area", "leak_laminar", "transition_pressure", "spool_frequency", "spool_damping",
              "valve_cd", "port_area", "supply_pressure", "return_pressure", "null_width", "kp", "ki", "kd", "kff",
-             "command_limit")
+             "command_limit", "compression_gas_fraction", "reserve_gas_fraction")
 
 
 @dataclass(frozen=True)
@@ -99,7 +101,7 @@ def compile_parameters(params: Parameters) -> CompiledModel:
     act, sv, ctl = rg.actuator, rg.servo_valve, rg.controller
     values = {
         "bulk_modulus": fl.bulk_modulus, "reference_density": fl.reference_density,
-        "atmospheric_pressure": fl.atmospheric_pressure, "gas_fraction": d.free_gas_fraction,
+        "atmospheric_pressure": fl.atmospheric_pressure, "rebound_gas_fraction": d.free_gas_fraction,
         "rt_over_m": fl.gas_constant * fl.temperature / fl.gas_molar_mass,
         "rod_area": d.rod_area, "compression_area": d.compression_area, "rebound_area": d.rebound_area,
         "rebound_volume0": d.rebound_volume_initial, "compression_volume0": d.compression_volume_initial,
@@ -116,6 +118,7 @@ def compile_parameters(params: Parameters) -> CompiledModel:
         "valve_cd": sv.discharge_coefficient, "port_area": sv.port_area, "supply_pressure": sv.supply_pressure,
         "return_pressure": sv.return_pressure, "null_width": sv.null_width, "kp": ctl.proportional,
         "ki": ctl.integral, "kd": ctl.derivative, "kff": ctl.feedforward, "command_limit": ctl.command_limit,
+        "compression_gas_fraction": d.free_gas_fraction, "reserve_gas_fraction": d.free_gas_fraction,
     }
     constants = np.array([values[name] for name in CONSTANTS], dtype=float)
     tables = []
@@ -190,6 +193,8 @@ def evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, dy, sig):
     kd = c[38]
     kff = c[39]
     u_max = c[40]
+    x_com = c[41]
+    x_res = c[42]
 
     x_rod = y[0]
     v_rod = y[1]
@@ -209,14 +214,13 @@ def evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, dy, sig):
     if vol_reb <= 0.0 or vol_com <= 0.0:  # the stroke left the damper: floored, so the call stays finite
         vol_reb = max(vol_reb, 1e-3 * v_reb0)
         vol_com = max(vol_com, 1e-3 * v_com0)
-    oil_term = (1.0 - x_g) / rho0
-    gas_term = x_g * rt_m
-    p_reb = damper.chamber_pressure(m_reb, vol_reb, oil_term, gas_term, p0, K)
-    p_com = damper.chamber_pressure(m_com, vol_com, oil_term, gas_term, p0, K)
+    # each chamber's emulsion with its own free-gas fraction (x_g: rebound)
+    p_reb = damper.chamber_pressure(m_reb, vol_reb, (1.0 - x_g) / rho0, x_g * rt_m, p0, K)
+    p_com = damper.chamber_pressure(m_com, vol_com, (1.0 - x_com) / rho0, x_com * rt_m, p0, K)
     m_res = m_total - m_reb - m_com
-    p_res = damper.reserve_pressure(m_res, m_gas, v_res, oil_term, gas_term, rt_m, p0, K)
+    p_res = damper.reserve_pressure(m_res, m_gas, v_res, (1.0 - x_res) / rho0, x_res * rt_m, rt_m, p0, K)
     q_piston, q_base, q_rg = damper.valve_flows(p_reb, p_com, p_res, tx, ty, td, tn, scales, delta)
-    rho_res = 1.0 / emulsion_specific_volume(p_res, rho0, K, p0, x_g, rt_m)
+    rho_res = 1.0 / emulsion_specific_volume(p_res, rho0, K, p0, x_res, rt_m)
     dm_reb, dm_com, dm_res = damper.mass_rates(q_piston, q_base, q_rg, m_reb / vol_reb, m_com / vol_com, rho_res)
     f_fric = tanh_friction(v_p - v_rod, f_max, v_ref)
     f_d = damper.damper_force(p_reb, p_com, p0, a_reb, a_rod, a_com, f_fric)
@@ -315,18 +319,23 @@ def equilibrium_state(params: Parameters, model: CompiledModel) -> np.ndarray:
     """
     d = derive(params)
     c = dict(zip(CONSTANTS, model.constants))
-    oil, gas = (1 - c["gas_fraction"]) / c["reference_density"], c["gas_fraction"] * c["rt_over_m"]
+    x_reb, x_com, x_res = (c[f"{chamber}_gas_fraction"] for chamber in ("rebound", "compression", "reserve"))
+    oil, gas = (1 - x_res) / c["reference_density"], x_res * c["rt_over_m"]
 
-    def v_emu(p):
+    def v_emu(p, x_g):
         return emulsion_specific_volume(p, c["reference_density"], c["bulk_modulus"], c["atmospheric_pressure"],
-                                        c["gas_fraction"], c["rt_over_m"])
+                                        x_g, c["rt_over_m"])
 
     def pressure_at(stroke):
         v_reb, v_com = damper.chamber_volumes(stroke, d.rebound_volume_initial, d.compression_volume_initial,
                                               d.rebound_area, d.compression_area)
 
         def mismatch(p):
-            m_res = c["oil_mass"] - (v_reb + v_com) / v_emu(p)
+            if x_reb == x_com:  # one emulsion in both working chambers (the paper's model: kept to the bit)
+                working = (v_reb + v_com) / v_emu(p, x_reb)
+            else:
+                working = v_reb / v_emu(p, x_reb) + v_com / v_emu(p, x_com)
+            m_res = c["oil_mass"] - working
             return damper.reserve_pressure(m_res, c["gas_mass"], c["reserve_volume"], oil, gas, c["rt_over_m"],
                                            c["atmospheric_pressure"], c["bulk_modulus"]) - p
         p_ini = params.damper.geometry.gas_pressure
@@ -355,8 +364,8 @@ def equilibrium_state(params: Parameters, model: CompiledModel) -> np.ndarray:
     x_v, p_a = rest_spool(c, dp_act, leak)
     y = np.zeros(N_STATES)
     y[0] = stroke
-    y[4] = v_reb / v_emu(p)
-    y[5] = v_com / v_emu(p)
+    y[4] = v_reb / v_emu(p, x_reb)
+    y[5] = v_com / v_emu(p, x_com)
     y[6], y[7] = p_a, p_a - dp_act
     y[8] = x_v
     y[10] = x_v / c["ki"] if c["ki"] > 0 else 0.0

@@ -52,7 +52,7 @@ def warm_up(params: Parameters, drive: SineDrive | None = None, *, condition: Da
 
 def final_condition(result: SimulationResult) -> DamperCondition:
     """The condition a run with thermal or gas physics ended in."""
-    return DamperCondition(**result.attrs["final_condition"])
+    return DamperCondition.from_dict(result.attrs["final_condition"])
 
 
 @dataclass(frozen=True)

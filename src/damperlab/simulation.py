@@ -13,9 +13,8 @@ from .drives import Drive, RandomDrive, SineDrive
 from ._progress import progress_callback
 from .errors import AccuracyWarning, InputError, SimulationError
 from .condition import SIGNALS as CONDITION_SIGNALS
-from .condition import (DamperCondition, advance, initial_condition, is_active, model_at, oil_mass,
-                        rescale_chamber_masses)
-from .model import N_STATES, SIGNAL_NAMES, SIGNALS, compile_parameters, equilibrium_state
+from .condition import DamperCondition, advance, initial_condition, is_active, model_at, oil_mass, start_state
+from .model import CONSTANTS, N_STATES, SIGNAL_NAMES, SIGNALS, compile_parameters, equilibrium_state
 from .parameters import Parameters, default_parameters, parameter_hash
 from .result import SimulationResult
 from .solver import DEFAULT_METHOD, STATUS_MESSAGES, integrate
@@ -109,9 +108,8 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
                          "the model has no temperature or gas inventory to start from)")
     if condition is not None and not isinstance(condition, DamperCondition):
         raise InputError(f"simulate: condition must be a DamperCondition, got {type(condition).__name__}")
-    state = (condition if condition is not None else initial_condition(params)) if slow else None
-    model = model_at(base, params, state) if slow else base
-    y = equilibrium_state(params, model)
+    state = (condition if condition is not None else initial_condition(params, base)) if slow else None
+    model, y = start_state(base, params, state) if slow else (base, equilibrium_state(params, base))
     first_condition = state
     grid = drive.samples(rate, settle)
     n_settle = int(round(settle * rate))
@@ -125,7 +123,9 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
     progress, close_progress = progress_callback(progress, "simulate", "s")
     if progress is not None:  # compiled (or loaded from numba's cache): the integration starts now
         progress(0.0, total / rate)
-    starts, evaluations, held = [], [], []  # per window chunk: (first sample, state, model), solver effort, condition
+    # per window chunk: (first sample, state, model), solver effort, condition, emulsion added to the working
+    # chambers at its end (the gas released there minus absorbed)
+    starts, evaluations, held, added = [], [], [], []
     while done < total:
         n = min(chunk, (n_settle - done) if done < n_settle else total - done)
         t_start = (done - n_settle) / rate
@@ -141,10 +141,12 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
             pieces.append(sig)
             evaluations.append(int(stats[0]) / n)
         if slow:  # the slow condition follows the chunk; the next chunk runs with it
-            state = advance(state, params, sig.T, rate)
-            new_model = model_at(base, params, state)
-            rescale_chamber_masses(y, model, new_model)
-            model = new_model
+            state, gained = advance(state, params, sig.T, rate, model, (y[4], y[5]))
+            y[4] += gained[0]
+            y[5] += gained[1]
+            if done >= n_settle:
+                added.append(gained)
+            model = model_at(base, params, state, (y[4], y[5]))
         done += n
         if progress is not None:
             progress(done / rate, total / rate)
@@ -161,13 +163,16 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
         accuracy = {"psd_error_estimate_dB": float("nan"),
                     "accuracy_note": "not estimated: the PSD error measure applies to broadband drives"}
     else:
-        accuracy = _estimate_accuracy(starts, evaluations, grid, rate, signals, substeps, newton_tol, method)
+        accuracy = _estimate_accuracy(starts, evaluations, grid, rate, signals, substeps, newton_tol, method, added)
     channels = {name: signals[i].copy() for i, name in enumerate(SIGNAL_NAMES)}
     units = dict(SIGNALS)
     if slow:
         lengths = [p.shape[0] for p in pieces]
+        fractions = {f"{chamber}_gas_fraction": [m.constants[CONSTANTS.index(f"{chamber}_gas_fraction")]
+                                                 for _, _, m in starts]
+                     for chamber in ("rebound", "compression", "reserve")}
         for name, values in (("oil_temperature", [c.temperature for c in held]),
-                             ("free_gas_ratio", [c.free_gas / oil_mass(params) for c in held]),
+                             ("free_gas_ratio", [c.free_gas / oil_mass(params) for c in held]), *fractions.items(),
                              ("dissolved_gas_mass", [c.dissolved_gas for c in held]),
                              ("charge_gas_mass", [c.charge_gas for c in held])):
             channels[name] = np.repeat(np.asarray(values, dtype=float), lengths)
@@ -183,7 +188,7 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
     return SimulationResult(np.arange(n_window) / rate, channels, units, params, attrs)
 
 
-def _estimate_accuracy(starts, evaluations, grid, rate, signals, substeps, newton_tol, method) -> dict:
+def _estimate_accuracy(starts, evaluations, grid, rate, signals, substeps, newton_tol, method, added=()) -> dict:
     """The built-in solver-error estimate of ``simulate`` (see its ``accuracy_estimate``).
 
     Two parts, the larger counts: the first ACCURACY_WINDOW seconds integrated again (the
@@ -215,8 +220,9 @@ def _estimate_accuracy(starts, evaluations, grid, rate, signals, substeps, newto
             if status != 0 or not np.all(np.isfinite(fine[:, acc])):
                 return None
             out.append(fine[:, acc].copy())
-            if k + 1 < len(starts):
-                rescale_chamber_masses(y, starts[k][2], starts[k + 1][2])
+            if k + 1 < len(starts) and added:  # the gas the condition moved at the chunk's end
+                y[4] += added[k][0]
+                y[5] += added[k][1]
             first, count, k = first + m, count - m, k + 1
         return np.concatenate(out)
 

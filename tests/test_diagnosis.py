@@ -114,15 +114,22 @@ def test_candidates_the_tests_cannot_tell_apart_are_not_ranked():
     values = {GAS: 5e5, paths[1]: 30.0, paths[2]: 1.9e5}
     se = {k: 0.001 for k in values}
     corr = {(paths[0], paths[1]): 0.97, (paths[1], paths[0]): 0.97}
-    part = _fit("part", {GAS: 4e5, paths[1]: 25.0, paths[2]: 1.9e5}, se, corr)
-    rows = changes(_fit("golden", values, se), part, cands)
+    golden = _fit("golden", values, se)
+    # the calibration flags both of a correlated pair (wide intervals): not ranked, the partner named
+    flags = {GAS: False, paths[1]: False, paths[2]: True}
+    part = _fit("part", {GAS: 4e5, paths[1]: 25.0, paths[2]: 1.9e5}, {k: 0.2 for k in values}, corr, flags)
+    rows = changes(golden, part, cands)
     assert [c.path for c in rows] == [paths[2], GAS, paths[1]]  # the identifiable one ranked, the pair after
     assert not any(c.moved for c in rows)
     apart = [c for c in rows if not c.identifiable]
     assert {c.path for c in apart} == {GAS, paths[1]}
     assert any("cannot tell it apart from friction" in n for n in apart[0].notes + apart[1].notes)
-    text = verdict(rows, _fit("golden", values, se), part)
-    assert text.startswith("no significant change") and "not identifiable from these tests: " in text
+    text = verdict(rows, golden, part)
+    assert text.startswith("no significant change") and "not identifiable from these tests: gas charge, friction" in text
+    # the same correlation with narrow intervals: the tests do tell them apart
+    part = _fit("part", {GAS: 4e5, paths[1]: 25.0, paths[2]: 1.9e5}, se, corr)
+    rows = changes(golden, part, cands)
+    assert [c.path for c in rows if c.moved] == [GAS, paths[1]] and all(c.identifiable for c in rows)
 
 
 def test_candidate_names_paths_and_bounds():
@@ -180,6 +187,16 @@ def test_cli_bad_inputs_exit_2_with_one_line(files, capsys, extra, message, tmp_
                  "--no-progress", "--out", str(tmp_path / "o"), *extra])
     err = capsys.readouterr().err.strip()
     assert code == 2 and message in err and len(err.splitlines()) == 1, err
+
+
+def test_cli_needs_a_test_of_each_part(files, capsys, tmp_path):
+    code = main(["diagnose", "--golden", str(files / "golden.csv"), "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "no test of the part part" in err and len(err.splitlines()) == 1, err
+    code = main(["diagnose", "--golden", str(files / "golden.csv"), "--part-fv", str(tmp_path / "ladder.csv"),
+                 "--out", str(tmp_path / "o2")])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "ladder.csv" in err and len(err.splitlines()) == 1, err
 
 
 def test_cli_missing_file_exits_2(files, capsys, tmp_path):

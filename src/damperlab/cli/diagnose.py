@@ -1,11 +1,12 @@
 """``damperlab diagnose``: which physical parameters of a production part moved from the golden part's.
 
-Calibrates the golden part's test (``--golden``, from ``--params``/``--set`` with the
-candidates and ``--golden-free`` free), then the production part's (``--part``) from
-the golden result with the candidates (``--candidate``) free, and prints the verdict and every
+Calibrates the golden part's tests (random tests ``--golden``, F–v ladders ``--golden-fv``;
+all in one calibration, from ``--params``/``--set`` with the candidates and ``--golden-free``
+free), then the production part's (``--part``, ``--part-fv``) from the golden result with the
+candidates (``--candidate``) free, and prints the verdict and every
 candidate's change with its simultaneous interval. Writes into ``--out``: ``diagnosis.json``,
 ``golden_parameters.toml``, ``part_parameters.toml``, the two calibrations (``golden/``,
-``part/``) and the figures ``diagnosis_*.png``.
+``part/``) and the figures ``diagnosis_*.png``. A noise rms applies to every random test.
 """
 
 from __future__ import annotations
@@ -25,10 +26,20 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "diagnose", help="which physical parameters of a production part moved from the golden part's",
         description=__doc__.splitlines()[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("--golden", metavar="FILE", action="append", required=True,
-                        help="measurement file of the golden part (random test on the rig)")
-    parser.add_argument("--part", metavar="FILE", action="append", required=True,
-                        help="measurement file of the production part (the same test)")
+    parser.add_argument("--golden", metavar="FILE", action="append", default=[],
+                        help="random-test measurement file of the golden part (repeatable)")
+    parser.add_argument("--part", metavar="FILE", action="append", default=[],
+                        help="random-test measurement file of the production part (repeatable)")
+    parser.add_argument("--golden-fv", metavar="FILE", action="append", default=[],
+                        help="F-v ladder of the golden part: a target file as for 'fv --target' (specification "
+                             ".csv/.toml or the fv.json of 'damperlab fv --measurement' on dyno records; repeatable)")
+    parser.add_argument("--part-fv", metavar="FILE", action="append", default=[],
+                        help="F-v ladder of the production part (as --golden-fv)")
+    parser.add_argument("--force-noise", type=float, metavar="N",
+                        help="1-sigma noise of a measured peak force [N] (default: F-v residuals scaled by the "
+                             "target's tolerance)")
+    parser.add_argument("--tolerance", type=float, default=0.1, metavar="FRACTION",
+                        help="F-v tolerance where a target file gives none, as a fraction of the force")
     parser.add_argument("--candidate", metavar="NAME|PATH[:LO:HI[:log]]", action="append", default=[],
                         help="parameter that may have moved (repeatable): a valve name ("
                              + ", ".join(VALVES) + ": its bleed area, or flow scale for a table), "
@@ -38,6 +49,9 @@ def register(subparsers) -> None:
                         help="free parameter of the golden calibration besides the candidates (repeatable), "
                              "e.g. table3 (the rig's four of the paper's Table 3, their bounds); they stay at the "
                              "golden values for the part (same rig)")
+    parser.add_argument("--part-free", metavar="NAME|PATH[:LO:HI[:log]]", action="append", default=[],
+                        help="free parameter of the part's calibration besides the candidates (repeatable), re-estimated "
+                             "for the part (e.g. table3 when the rig may have drifted); not reported as a change")
     parser.add_argument("--level", type=float, default=0.95,
                         help="simultaneous confidence level of the change intervals (Bonferroni over the candidates)")
     parser.add_argument("--min-change", type=float, default=0.0, metavar="FRACTION",
@@ -63,27 +77,34 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Diagnose as selected by ``args``; write results and figures; return the exit code."""
-    if len(args.golden) != 1 or len(args.part) != 1:
-        raise InputError(f"--golden given {len(args.golden)} times, --part {len(args.part)} times: "
-                         "one random test per part for now")
+    from ..fv import load_target
+
+    for label in ("golden", "part"):
+        if not getattr(args, label) and not getattr(args, f"{label}_fv"):
+            raise InputError(f"no test of the {label} part: give --{label} FILE (random test) and/or "
+                             f"--{label}-fv FILE (F-v ladder)")
     for option, value in (("--level", args.level), ("--min-change", args.min_change)):
         if not 0 <= value < 1 or (option == "--level" and value == 0):
             raise InputError(f"{option} {value!r}: expected a fraction in {'(0, 1)' if option == '--level' else '[0, 1)'}")
     params = parameters_from_args(args)
     golden = [read_measurement_from_args(args, path) for path in args.golden]
     part = [read_measurement_from_args(args, path) for path in args.part]
-    drive_channel = replayed_channel(args, golden[0])
+    random = golden + part
+    drive_channel = replayed_channel(args, random[0]) if random else None
     noise_floor = args.noise_floor
     if args.noise_rms is not None:
         if args.noise_floor:
             raise InputError("give --noise-floor or --noise-rms, not both")
-        noise_floor = white_noise_psd(args.noise_rms, golden[0].sample_rate)
+        noise_floor = white_noise_psd(args.noise_rms, random[0].sample_rate) if random else 0.0
+    golden += [load_target(path, relative_tolerance=args.tolerance) for path in args.golden_fv]
+    part += [load_target(path, relative_tolerance=args.tolerance) for path in args.part_fv]
     out = output_dir(args.out)
     result = diagnose(golden, part, params, args.candidate or None, golden_free=args.golden_free or None,
+                      part_free=args.part_free or None,
                       level=args.level, min_change=args.min_change, max_correlation=args.max_correlation,
                       fv_programme=None if args.no_fv else "quick", band=band_from_args(args.band),
                       method=args.method, noise_floor=noise_floor, discard=args.discard, workers=args.workers,
-                      drive_channel=drive_channel, progress=not args.no_progress)
+                      drive_channel=drive_channel, force_noise=args.force_noise, progress=not args.no_progress)
     paths = list(result.save(out).values())
     if not args.no_figures:
         from ..plotting.diagnosis import diagnosis_figures

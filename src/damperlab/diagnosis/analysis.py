@@ -1,0 +1,122 @@
+"""The statistics of a diagnosis: each candidate's change with its simultaneous interval, the ranking,
+identifiability, and the verdict in words (see :mod:`damperlab.diagnosis`)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from scipy import stats
+
+from ..parameters import Parameters, flatten
+from .candidates import MAX_CORRELATION, plain_name
+
+
+@dataclass
+class PartFit:
+    """What the diagnosis keeps of one part's calibration (see :func:`diagnose`)."""
+
+    label: str
+    parameters: Parameters
+    values: dict
+    se_decades: dict  # standard error of log10(value) per free path [decades]
+    identifiable: dict
+    notes: dict
+    correlation: dict  # {(path, path): r}
+    lack_of_fit: dict  # {test: lack-of-fit verdict}
+    overlays: dict  # {test: MultiCalibrationResult.overlays entry (PSDs or F–v peaks)}
+    calibration: object = None  # the MultiCalibrationResult, saved beside the diagnosis
+    seconds: float = 0.0
+
+    @property
+    def misfit(self) -> list[str]:
+        """Tests whose lack-of-fit test found a model discrepancy."""
+        return [t for t, v in self.lack_of_fit.items() if (v or {}).get("trustworthy") is False]
+
+
+@dataclass
+class Change:
+    """The change of one candidate from the golden part to the production part."""
+
+    path: str
+    name: str
+    unit: str
+    golden: float
+    part: float
+    change: float  # relative change θ_part/θ_golden − 1 [-]
+    lower: float  # simultaneous interval of the relative change [-]
+    upper: float
+    z: float  # |log10 ratio| / its standard error [-]
+    identifiable: bool
+    moved: bool
+    notes: list = field(default_factory=list)
+
+    def text(self) -> str:
+        """E.g. ``"base compression valve bleed −18 % [−22, −14] %"``."""
+        return f"{self.name} {_pct(self.change)} [{_pct(self.lower, False)}, {_pct(self.upper, False)}] %"
+
+
+def _pct(x: float, unit: bool = True) -> str:
+    s = f"{100 * x:+.1f}".replace("-", "−") if math.isfinite(x) else "?"
+    return s + (" %" if unit else "")
+
+
+def changes(golden: PartFit, part: PartFit, candidates, level: float = 0.95, min_change: float = 0.0,
+            max_correlation: float = MAX_CORRELATION) -> list[Change]:
+    """Every candidate's change with its simultaneous interval, ranked (see the module notes):
+    identifiable candidates by significance first, then the others."""
+    apart = {}
+    for (a, b), r in part.correlation.items():
+        if abs(r) >= max_correlation:
+            apart.setdefault(a, []).append(f"the tests cannot tell it apart from {plain_name(b)} (correlation {r:+.3f})")
+    rows = []
+    for f in candidates:
+        g = float(golden.values.get(f.path, flatten(golden.parameters)[f.path]))
+        p = float(part.values[f.path])
+        d = math.log10(p / g)
+        se = math.hypot(part.se_decades[f.path], golden.se_decades.get(f.path, 0.0))
+        notes = [f"part: {n}" for n in part.notes.get(f.path, [])]
+        notes += [f"golden: {n}" for n in golden.notes.get(f.path, [])]
+        if f.path not in golden.values:
+            notes.append("golden value a-priori (not calibrated)")
+        ok = bool(part.identifiable[f.path] and golden.identifiable.get(f.path, True) and math.isfinite(se))
+        notes += [] if ok else apart.get(f.path, [])  # a strong correlation explains a wide interval
+        z = abs(d) / se if se > 0 else (math.inf if d else 0.0)
+        rows.append((f, g, p, d, se, z, ok, notes))
+    n = max(1, sum(ok for *_, ok, _ in rows))
+    zc = float(stats.norm.ppf(1.0 - (1.0 - level) / (2 * n)))
+    out = []
+    for f, g, p, d, se, z, ok, notes in rows:
+        lo, hi = (10.0 ** (d - zc * se) - 1.0, 10.0 ** (d + zc * se) - 1.0) if math.isfinite(se) else (-1.0, math.inf)
+        moved = bool(ok and (lo > 0 or hi < 0) and abs(p / g - 1.0) >= min_change)
+        out.append(Change(f.path, plain_name(f.path), f.unit, g, p, p / g - 1.0, lo, hi, z, ok, moved, notes))
+    return sorted(out, key=lambda c: (not c.identifiable, -c.z if c.identifiable else 0.0))
+
+
+def verdict(rows: Sequence[Change], golden: PartFit, part: PartFit, min_change: float = 0.0) -> str:
+    """The plain-language verdict: what moved, what did not, what the tests cannot tell."""
+    moved = [c for c in rows if c.moved]
+    small = [c for c in rows if c.identifiable and not c.moved and (c.lower > 0 or c.upper < 0)]
+    unknown = [c for c in rows if not c.identifiable]
+    if moved:
+        text = "; ".join(c.text() for c in moved) + (" moved" if len(moved) > 1 else " moved")
+        rest = [c for c in rows if c.identifiable and not c.moved]
+        text += "; others within their intervals" if rest else ""
+    else:
+        text = "no significant change: every identifiable candidate within its interval" if not small else \
+            "no change of at least the tolerance"
+    if small:
+        text += f"; changed by less than {100 * min_change:g} %: " + ", ".join(c.text() for c in small)
+    if unknown:
+        text += "; not identifiable from these tests: " + ", ".join(c.name for c in unknown)
+    if golden.misfit:
+        text += (f"; WARNING: the golden part's fit leaves a model discrepancy (lack of fit: "
+                 f"{', '.join(golden.misfit)}): free more of its parameters (golden_free, e.g. the rig's: table3)")
+    if part.misfit:
+        text += (f"; WARNING: the part's fit leaves a model discrepancy (lack of fit: {', '.join(part.misfit)}): "
+                 "it differs in a way the candidates do not describe, so these changes may be compensations")
+    return text
+
+
+__all__ = ["Change", "PartFit", "changes", "verdict"]

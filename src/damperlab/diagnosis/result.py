@@ -1,0 +1,122 @@
+"""DiagnosisResult: the ranked changes, the verdict, both calibrations, and the files of a diagnosis."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..parameters import Parameters
+from .analysis import Change, PartFit
+
+
+def _provenance(parameters: Parameters) -> dict:
+    from .._files import package_version
+    from ..parameters import parameter_hash
+
+    return {"damperlab_version": package_version(), "parameter_hash": parameter_hash(parameters)}
+
+
+FILES = {"json": "diagnosis.json", "golden": "golden_parameters.toml", "part": "part_parameters.toml"}
+
+
+@dataclass
+class DiagnosisResult:
+    """Outcome of :func:`diagnose`: the ranked changes, the verdict, both calibrations, F–v overlays.
+
+    Attributes
+    ----------
+    changes : list of Change
+        Ranked: identifiable candidates by significance, then the others.
+    verdict : str
+        The plain-language verdict.
+    golden, part : PartFit
+        The two calibrations (``part.parameters``: the fitted production part).
+    candidates : tuple of FreeParameter
+        The candidates with their bounds.
+    level, min_change : float
+        Simultaneous level of the intervals and the smallest change called moved [-].
+    fv : dict of str → FVResult
+        Model F–v of the golden (fitted) and the part (fitted) sets.
+    golden_sources, part_sources : dict of str → str
+        Where each test of each part came from, by test name.
+    seconds : float
+        Wall time of the whole diagnosis [s].
+    """
+
+    changes: list
+    verdict: str
+    golden: PartFit
+    part: PartFit
+    candidates: tuple
+    level: float
+    min_change: float
+    fv: dict
+    golden_sources: dict
+    part_sources: dict
+    seconds: float = 0.0
+
+    @property
+    def moved(self) -> list[Change]:
+        """The candidates that moved, most significant first."""
+        return [c for c in self.changes if c.moved]
+
+    def summary(self) -> str:
+        """The verdict, then one line per candidate (notes: why one is not identifiable, bounds;
+        all notes are in :meth:`to_dict`)."""
+        lines = [f"diagnosis: {self.verdict}",
+                 f"  {len(self.candidates)} candidates; intervals simultaneous at {self.level:.0%} (Bonferroni)"
+                 + (f"; moved means a change of at least {100 * self.min_change:g} %" if self.min_change else "")]
+        for c in self.changes:
+            state = "MOVED" if c.moved else "not identifiable" if not c.identifiable else "within"
+            lines.append(f"  {state:>16}  {c.text():<60} {c.golden:.5g} -> {c.part:.5g} [{c.unit}]  z {c.z:.1f}"
+                         + "".join(f"\n{'':>20}note: {n}" for n in c.notes if not c.identifiable or "bound" in n))
+        for fit in (self.golden, self.part):
+            for test, lack in fit.lack_of_fit.items():
+                lines.append(f"  lack of fit ({fit.label}, {test}): {(lack or {}).get('message', '')}")
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict:
+        """Everything of ``diagnosis.json`` (strict JSON after :func:`finite_json`)."""
+        from dataclasses import asdict
+
+        def fit(f: PartFit, sources):
+            return {"sources": sources, "values": f.values, "standard_error_decades": f.se_decades,
+                    "identifiable": f.identifiable, "notes": f.notes, "lack_of_fit": f.lack_of_fit,
+                    "seconds": f.seconds, "overlays": f.overlays}
+
+        fv = {label: {key: np.asarray(r[key]).tolist() for key in
+                      ("rebound_velocity", "rebound_force", "compression_velocity", "compression_force")}
+              for label, r in self.fv.items()}
+        return {"format": "damperlab-diagnosis", "version": 1, "verdict": self.verdict,
+                "moved": [c.path for c in self.moved], "level": self.level, "simultaneous": "bonferroni",
+                "min_change": self.min_change, "changes": [asdict(c) for c in self.changes],
+                "candidates": [c.describe() for c in self.candidates],
+                "golden": fit(self.golden, self.golden_sources), "part": fit(self.part, self.part_sources),
+                "fv": fv, "seconds": self.seconds, "files": dict(FILES), **_provenance(self.part.parameters)}
+
+    def save(self, directory) -> dict[str, Path]:
+        """Write ``diagnosis.json``, both parameter sets, and each calibration in ``golden/`` and
+        ``part/``; their paths by kind."""
+        import json
+
+        from .._files import write_text
+        from ..calibration.result import finite_json
+        from ..parameters import save_parameters
+
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        paths = {kind: directory / name for kind, name in FILES.items()}
+        write_text(paths["json"], json.dumps(finite_json(self.to_dict()), indent=1, allow_nan=False) + "\n")
+        save_parameters(self.golden.parameters, paths["golden"])
+        save_parameters(self.part.parameters, paths["part"])
+        for fit in (self.golden, self.part):
+            if fit.calibration is not None:
+                paths[f"{fit.label}_calibration"] = fit.calibration.save(directory / fit.label)["json"]
+                write_text(directory / fit.label / "provenance.json", json.dumps(
+                    {"written_by": "damperlab.diagnose", **_provenance(fit.parameters)}, indent=1) + "\n")
+        return paths
+
+
+__all__ = ["FILES", "DiagnosisResult"]

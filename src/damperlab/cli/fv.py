@@ -20,6 +20,7 @@ from pathlib import Path
 from ..errors import InputError
 from ..fv import (CONVENTIONS, FORCE_KINDS, PRESETS, REBOUND_POSITIVE, FVResult, FVTarget, damping_target, fit_fv,
                   fv_from_measurement, fv_from_model, load_programme, load_target)
+from ..fv.fit_points import ladder_warnings
 from ..fv.fit_parameters import ALIASES, DEFAULT_FREE, parse_free, resolve_free
 from ..parameters import save_parameters
 from ._common import (add_measurement_options, add_parameter_options, output_dir, parameters_from_args,
@@ -93,6 +94,8 @@ def run(args: argparse.Namespace) -> int:
         result = fv_from_model(params, programme or "default", convention=args.convention)
     paths = list(result.save_all(out, "fv").values())
     print(result.summary())
+    for warning in ladder_warnings(result):
+        print(f"WARNING: {warning}", file=sys.stderr)
     target = _target(args, result)
     fit = None
     if target is not None:

@@ -125,7 +125,8 @@ def verdict(success: bool, rows: Sequence[dict[str, Any]]) -> tuple[bool, str]:
     return False, f"{head}, every point inside the {band}"
 
 
-def velocity_warnings(rows: Sequence[dict[str, Any]], limit: float = VELOCITY_WARNING) -> list[str]:
+def velocity_warnings(rows: Sequence[dict[str, Any]], limit: float = VELOCITY_WARNING,
+                      note: str = "; the target is compared at the reached velocity") -> list[str]:
     """One line per point whose reached velocity is more than ``limit`` off the commanded one, or
     beyond the target's velocities (where the target is extrapolated)."""
     out = []
@@ -135,12 +136,24 @@ def velocity_warnings(rows: Sequence[dict[str, Any]], limit: float = VELOCITY_WA
         where = f"point {r['point']} {r['direction']}"
         if math.isfinite(r["velocity_shift"]) and abs(r["velocity_shift"]) > limit:
             out.append(f"{where}: the tester reached {r['speed']:.4g} m/s of {r['commanded_velocity']:.4g} m/s "
-                       f"commanded ({100 * r['velocity_shift']:+.1f} %, more than ±{100 * limit:g} %); "
-                       "the target is compared at the reached velocity")
+                       f"commanded ({100 * r['velocity_shift']:+.1f} %, more than ±{100 * limit:g} %){note}")
         if r["extrapolated"]:
             out.append(f"{where}: reached {r['speed']:.4g} m/s lies beyond the target's velocities; the target is "
                        "continued linearly there")
     return out
+
+
+def ladder_warnings(result: FVResult, limit: float = VELOCITY_WARNING) -> list[str]:
+    """:func:`velocity_warnings` of a characterisation on its own: each point's reached peak
+    velocity against its nominal (commanded) one, where the result knows it."""
+    r = result.with_convention(REBOUND_POSITIVE)
+    rows = []
+    for i, nominal in enumerate(r["nominal_velocity"]):
+        for direction, speed in (("rebound", r["rebound_velocity"][i]), ("compression", -r["compression_velocity"][i])):
+            rows.append({"point": i, "direction": direction, "speed": float(speed), "commanded_velocity": nominal,
+                         "velocity_shift": float(speed / nominal - 1.0) if nominal > 0 else math.nan,
+                         "extrapolated": False})
+    return velocity_warnings(rows, limit, note="")
 
 
 def damping_target(result: FVResult, *, relative_tolerance: float = DEFAULT_RELATIVE_TOLERANCE,

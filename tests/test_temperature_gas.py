@@ -304,3 +304,30 @@ def test_pressure_inversion_of_aerated_oil_from_the_near_oil_start(zeta):
         used += x_g * rt_m * k / v > TANGENT_START * p_oil ** 2
         assert solve_volume_pressure(v, (1 - x_g) / rho, x_g * rt_m, p0, k) == pytest.approx(p, rel=1e-11)
     assert used >= 1  # the new start is exercised at every gas fraction
+
+
+def test_equal_fractions_stay_equal_and_reproduce_the_fixed_gas_model():
+    """Gas physics on with nothing to exchange (no gas dissolves, no entrainment): the flows carry equal
+    fractions, which stay equal, and the run is the fixed-gas model's to round-off (measured 1e-10)."""
+    q = dl.replace(P, {"test.duration": 2.0, "damper.fluid.gas_oil_mass_ratio": 1e-5})
+    still = dl.replace(with_physics(q, thermal=False), {"damper.gas.bunsen_coefficient": 0.0,
+                                                        "damper.gas.entrainment": 0.0})
+    fixed, moving = dl.simulate(q, accuracy_estimate=False), dl.simulate(still, accuracy_estimate=False)
+    x = dl.derive(q).free_gas_fraction
+    for chamber in ("rebound", "compression", "reserve"):
+        assert np.max(np.abs(moving[f"{chamber}_gas_fraction"] / x - 1)) < 1e-12
+    a, b = fixed["rod_acceleration"], moving["rod_acceleration"]
+    assert np.max(np.abs(a - b)) < 1e-7 * np.max(np.abs(a))
+
+
+def test_gas_step_does_not_change_the_warm_up():
+    """The inventory advances once an output sample: 200 Hz (the warm-up's) against 400 Hz, the same
+    400 Hz solver steps, over 20 s of the warm-up sine (measured: free gas 0.3 %, per chamber <= 0.7 %)."""
+    drive = warm_up_drive(duration=20.0)
+    coarse, fine = (dl.simulate(ON, drive, output_rate=rate, substeps=sub, settle_time=0.0,
+                                accuracy_estimate=False).attrs["final_condition"] for rate, sub in ((200.0, 2),
+                                                                                                   (400.0, 1)))
+    assert coarse["free_gas"] == pytest.approx(fine["free_gas"], rel=0.01)
+    for key in ("rebound_free_gas", "compression_free_gas", "reserve_free_gas"):
+        assert coarse[key] == pytest.approx(fine[key], rel=0.02)
+    assert coarse["temperature"] == pytest.approx(fine["temperature"], rel=1e-4)

@@ -10,7 +10,7 @@ import pytest
 import damperlab as dl
 from damperlab.calibration.free import FreeParameter
 from damperlab.cli import main
-from damperlab.diagnosis import PartFit, candidate_parameters, changes, diagnose, plain_name, verdict
+from damperlab.diagnosis import PartFit, candidate_parameters, changes, plain_name, verdict
 from damperlab.errors import InputError
 from damperlab.parameters import flatten
 from damperlab.spectra import white_noise_psd
@@ -39,7 +39,7 @@ def rig():
 @pytest.fixture(scope="module")
 def moved(rig):
     p, tests = rig
-    return diagnose(tests["golden"], tests["moved"], p, CANDIDATES, noise_floor=white_noise_psd(NOISE, 2000.0),
+    return dl.diagnose(tests["golden"], tests["moved"], p, CANDIDATES, noise_floor=white_noise_psd(NOISE, 2000.0),
                     fv_programme=None)
 
 
@@ -60,7 +60,7 @@ def test_the_two_moved_parameters_are_named_first_with_intervals_excluding_zero(
 
 def test_a_part_identical_to_the_golden_has_no_significant_change(rig):
     p, tests = rig
-    result = diagnose(tests["golden"], tests["same"], p, CANDIDATES + ["rod_guide"],
+    result = dl.diagnose(tests["golden"], tests["same"], p, CANDIDATES + ["rod_guide"],
                       noise_floor=white_noise_psd(NOISE, 2000.0), fv_programme=None)
     assert result.moved == []
     assert result.verdict.startswith("no significant change")
@@ -147,7 +147,7 @@ def test_candidate_names_paths_and_bounds():
     with pytest.raises(InputError, match="given twice"):
         candidate_parameters(["gas_pressure", GAS], p)
     with pytest.raises(InputError, match="level"):
-        diagnose([], [], p, level=1.5)
+        dl.diagnose([], [], p, level=1.5)
 
 
 # --------------------------------------------------------------------------- command line

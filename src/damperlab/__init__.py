@@ -22,6 +22,7 @@ _LAZY = {
     "replace": "parameters", "save_parameters": "parameters", "to_toml": "parameters",
     "SimulationResult": "result", "simulate": "simulation", "solver_error": "simulation",
     "calibrate": "calibration", "synthesize": "synthesize", "write_measurement": "synthesize",
+    "diagnose": "diagnosis",
     "CalibrationTest": "calibration", "calibrate_tests": "calibration",
 }
 

@@ -2,14 +2,16 @@
 
 For each shipped heat-gun run (tests/data/dyno/heat_gun/):
 
-1. measured: :func:`damperlab.fv.fade_from_measurement` — per-cycle damping peaks (peak minus the
+1. measured: :func:`damperlab.fv.fade_from_measurement` (force read rebound-positive: the
+   reversal-mean force then pushes, as a gas force does) — per-cycle damping peaks (peak minus the
    cycle's gas force) against the cycle's mean sensor temperature, linear fade coefficient at the
    run's mean temperature with its 95 % interval; also with the gas force left in;
 2. model: the fade programme's F–v runs (:func:`damperlab.programmes.fv_at_temperatures`,
    thermal physics on) of the default damper at the run's stroke amplitude, at 0.8, 1 and 1.2× the
    run's peak velocity and at five temperatures across the run's range; damping peaks (peak
    minus gas force) interpolated at the run's peak velocity and fitted exactly as the measurement;
-3. the laminar share of the four main valves (piston rebound/compression, base compression/intake;
+3. how well the sensor temperature explains the peaks, against the cycle number (elapsed time);
+4. the laminar share of the four main valves (piston rebound/compression, base compression/intake;
    the rod guide stays 1.0) that reproduces each measured coefficient: the model's coefficient on a
    scan of shares 0, 0.1, …, 1, the crossing interpolated linearly, then checked by a run at it.
 
@@ -41,6 +43,8 @@ HEAT_GUN = ROOT / "tests" / "data" / "dyno" / "heat_gun"
 RUNS = ("t2_2_2_12_12_s5_n100_100psi_with_heat_gun.csv", "t2_3_3_24_24_s5_n100_100psi_with_heat_gun.csv")
 VALVES = ("piston_rebound", "piston_compression", "base_compression", "base_intake")
 DIRECTIONS = ("rebound", "compression")
+# the heat-gun runs' force reads the opposite way to the 25 degC files (see tests/data/dyno/README.md)
+SIGNS = {"force_positive": "rebound"}
 
 
 def model_fade(params, measured, share=None, n_temperatures=5):
@@ -84,12 +88,18 @@ def validate(n_shares: int) -> None:
     shares = list(np.linspace(0.0, 1.0, n_shares))
     for name in RUNS:
         start = time.perf_counter()
-        measured = fade_from_measurement(HEAT_GUN / name)
-        raw = fade_from_measurement(HEAT_GUN / name, gas="none")
+        measured = fade_from_measurement(HEAT_GUN / name, **SIGNS)
+        raw = fade_from_measurement(HEAT_GUN / name, gas="none", **SIGNS)
         lo, hi = measured.temperature_range
         print(f"\n== {name}: {measured.n_cycles} cycles, sensor {lo - 273.15:.1f}-{hi - 273.15:.1f} degC, reference "
               f"{measured.reference_temperature - 273.15:.1f} degC, amplitude "
               f"{1e3 * np.mean(measured.cycles['amplitude']):.1f} mm")
+        temperature, cycle = measured.cycles["temperature"], np.arange(measured.n_cycles)
+        r2 = {d: (np.corrcoef(temperature, measured.cycles[f"{d}_force"])[0, 1] ** 2,
+                  np.corrcoef(cycle, measured.cycles[f"{d}_force"])[0, 1] ** 2) for d in DIRECTIONS}
+        print("share of the damping peaks' variance explained by a line in the sensor temperature / in the cycle "
+              "number: " + ", ".join(f"{d} {a:.2f} / {b:.2f}" for d, (a, b) in r2.items())
+              + f" (temperature and cycle number correlate {np.corrcoef(temperature, cycle)[0, 1]:.2f})")
         default = model_fade(params, measured)
         scan = [model_fade(params, measured, s) for s in shares]
         for d in DIRECTIONS:

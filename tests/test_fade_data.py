@@ -15,11 +15,15 @@ HEAT_GUN = Path(__file__).parent / "data" / "dyno" / "heat_gun"
 LOW = HEAT_GUN / "t2_2_2_12_12_s5_n100_100psi_with_heat_gun.csv"
 HIGH = HEAT_GUN / "t2_3_3_24_24_s5_n100_100psi_with_heat_gun.csv"
 C0 = 273.15
+# In these two runs the force channel reads the opposite way to the 25 °C files: with the dyno default
+# (positive = compression) the reversal-mean force would pull the rod in; read as rebound-positive it pushes,
+# as a gas force does, and the displacement then grows in extension as in the 25 °C files.
+SIGNS = {"force_positive": "rebound"}
 
 
 @pytest.fixture(scope="module")
 def runs():
-    return {path.stem[:12]: fade_from_measurement(path) for path in (LOW, HIGH)}
+    return {path.stem[:12]: fade_from_measurement(path, **SIGNS) for path in (LOW, HIGH)}
 
 
 def test_reader_reads_the_shipped_heat_gun_files():
@@ -33,9 +37,11 @@ def test_reader_reads_the_shipped_heat_gun_files():
 
 
 def test_per_cycle_table_has_about_100_cycles_over_the_stated_range(runs):
-    for name, (lo, hi) in (("t2_2_2_12_12", (36.0, 80.0)), ("t2_3_3_24_24", (55.0, 80.0))):
+    for name, (lo, hi) in (("t2_2_2_12_12", (36.0, 80.0)), ("t2_3_3_24_24", (58.0, 80.0))):
         r = runs[name]
-        assert 95 <= r.n_cycles <= 100
+        assert 95 <= r.n_cycles <= 100 and not r.method["warnings"]
+        assert np.all(r.cycles["gas_force"] < 0)  # pushes the rod out
+        assert "displacement grows in extension" in r.method["input_signs"]
         t_lo, t_hi = r.temperature_range
         assert t_lo - C0 < lo + 1.0 and t_hi - C0 > hi  # cycle means span the run's heating
         assert np.all(np.abs(r.cycles["rebound_velocity"] - 0.126) < 0.005)  # s5: 5 in/s ≈ 0.127 m/s
@@ -53,8 +59,17 @@ def test_low_clicker_run_fades_in_both_directions(runs):
     r = runs["t2_2_2_12_12"]
     for d in ("rebound", "compression"):
         assert -0.5e-2 < r.directions[d]["per_K"] and r.directions[d]["upper"] < 0.0
-    raw = fade_from_measurement(LOW, gas="none")  # the raw compression peak also carries the growing gas force
-    assert raw.directions["compression"]["per_K"] < r.directions["compression"]["per_K"] - 0.1e-2
+    # the gas force (pushing, growing as the charge heats) left in: the rebound peak falls faster,
+    # the compression peak hardly moves
+    raw = fade_from_measurement(LOW, gas="none", **SIGNS)
+    assert raw.directions["rebound"]["per_K"] < r.directions["rebound"]["per_K"] - 0.1e-2
+    assert abs(raw.directions["compression"]["per_K"]) < 0.5 * abs(r.directions["compression"]["per_K"])
+
+
+def test_inverted_force_sign_is_flagged():
+    with pytest.warns(UserWarning, match="force sign is likely inverted"):
+        r = fade_from_measurement(LOW)  # the dyno default, positive = compression
+    assert r.method["warnings"] and "WARNING" in r.summary()
 
 
 def test_result_outputs(runs):

@@ -10,6 +10,10 @@
   that grows as the charge heats (or a drifting load-cell zero) does not enter the fade;
 * the peak velocities and the cycle's mean temperature.
 
+A gas-charged damper's gas force pushes the rod out (negative in the rebound-positive frame);
+if the cycles' reversal-mean force pulls instead, the result warns that the force sign is
+likely inverted (``force_positive``), which also swaps rebound and compression.
+
 A fade coefficient per direction is the relative change of the damping force per kelvin at
 a reference temperature T_ref (default the mean cycle temperature):
 
@@ -38,6 +42,7 @@ from __future__ import annotations
 import html
 import json
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -205,6 +210,7 @@ class FadeResult:
         lines.append(f"interval: envelope of the block bootstrap ({self.method['n_boot']} replicates, blocks of "
                      f"{self.method['block_length']} cycles) and the AR(1)-inflated t interval; 'iid cycles' treats "
                      "the cycles as independent (too narrow when lag-1 r > 0)")
+        lines += [f"WARNING: {note}" for note in self.method.get("warnings", [])]
         return "\n".join(lines)
 
     def _repr_html_(self) -> str:
@@ -315,6 +321,12 @@ def fade_from_measurement(measurement: Measurement | str | Path, *, reference_te
         if np.any(cycles[f"{name}_force"] <= 0):
             raise InputError(f"{where}: channel {force_channel!r}: a {name} damping peak is not positive after "
                              "removing the gas force (wrong force_positive, or no damping)")
+    notes = []
+    if np.median(raw["gas_force"]) > 0:  # rebound-positive: a gas force pushing the rod out is negative
+        notes.append(f"{where}: the reversal-mean force is +{np.median(raw['gas_force']):.3g} N in the rebound-positive "
+                     "frame, a pull, where a gas force pushes: the force sign is likely inverted (try the other "
+                     "force_positive), and with it rebound and compression")
+        warnings.warn(notes[-1], stacklevel=2)
     t_ref = float(np.mean(cycles["temperature"]) if reference_temperature is None else reference_temperature)
     rng = np.random.default_rng(seed)
     x = cycles["temperature"] - t_ref
@@ -348,7 +360,7 @@ def fade_from_measurement(measurement: Measurement | str | Path, *, reference_te
                                      "interval with its variance times the AR(1) factor (1 + r)/(1 - r)"),
               "n_boot": n_boot, "block_length": blocks if len(set(blocks.values())) > 1 else blocks["rebound"],
               "seed": seed, "velocity_method": fv.attrs["velocity_method"][0],
-              "input_signs": fv.attrs["input_signs"][0]}
+              "input_signs": fv.attrs["input_signs"][0], "warnings": notes}
     return FadeResult(where, cycles, directions, t_ref, fit, float(level), method)
 
 

@@ -42,10 +42,10 @@ def check(folder: Path) -> None:
 
     with tempfile.TemporaryDirectory() as tmp:
         for name in FILES:
-            full = fade_from_measurement(folder / name)
+            full = fade_from_measurement(folder / name, force_positive="rebound")
             for parity in (0, 1):
                 trim(folder / name, Path(tmp) / name, parity)
-                half = fade_from_measurement(Path(tmp) / name)
+                half = fade_from_measurement(Path(tmp) / name, force_positive="rebound")
                 for d in ("rebound", "compression"):
                     n = min(full.n_cycles, half.n_cycles)
                     diff = half.cycles[f"{d}_force"][:n] - full.cycles[f"{d}_force"][:n]

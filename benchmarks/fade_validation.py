@@ -47,13 +47,17 @@ DIRECTIONS = ("rebound", "compression")
 SIGNS = {"force_positive": "rebound"}
 
 
-def model_fade(params, measured, share=None, n_temperatures=5):
-    """Model fade coefficients [1/K] per direction at the run's velocity, amplitude and temperatures."""
+def model_fade(params, measured, share=None, n_temperatures=5, speed=None, amplitude=None):
+    """Model fade coefficients [1/K] per direction at the run's velocity, amplitude and temperatures.
+
+    ``speed`` [m/s] and ``amplitude`` [m] replace the run's when given.
+    """
     if share is not None:
         params = replace(params, {f"damper.valves.{v}.laminar_share": float(share) for v in VALVES})
     lo, hi = measured.temperature_range
-    speed = float(np.mean([measured.directions[d]["velocity"] for d in DIRECTIONS]))
-    amplitude = float(np.mean(measured.cycles["amplitude"]))
+    at = {d: measured.directions[d]["velocity"] if speed is None else speed for d in DIRECTIONS}
+    speed = float(np.mean(list(at.values())))
+    amplitude = float(np.mean(measured.cycles["amplitude"])) if amplitude is None else amplitude
     programme = FVProgramme(velocities=(0.8 * speed, speed, 1.2 * speed), amplitude=amplitude, cycles=1,
                             settle_cycles=0.5, name="heat-gun run")
     results = programmes.fv_at_temperatures(params, np.linspace(lo, hi, n_temperatures), programme)
@@ -64,7 +68,7 @@ def model_fade(params, measured, share=None, n_temperatures=5):
             v = np.abs(r[f"{d}_velocity"])
             damping = np.abs(r[f"{d}_force"] - r["gas_force"])
             order = np.argsort(v)
-            forces.append(float(np.interp(measured.directions[d]["velocity"], v[order], damping[order])))
+            forces.append(float(np.interp(at[d], v[order], damping[order])))
             temps.append(float(np.mean(r["temperature"])))
         c, f_ref = fade_coefficient(temps, forces, measured.reference_temperature)
         out[d] = {"per_K": c, "force_at_reference": f_ref, "forces": forces, "temperatures": temps}
@@ -101,6 +105,9 @@ def validate(n_shares: int) -> None:
               "number: " + ", ".join(f"{d} {a:.2f} / {b:.2f}" for d, (a, b) in r2.items())
               + f" (temperature and cycle number correlate {np.corrcoef(temperature, cycle)[0, 1]:.2f})")
         default = model_fade(params, measured)
+        fast = model_fade(params, measured, speed=0.5, amplitude=0.05)
+        print(f"model (laminar share {default_share:g}) at 0.5 m/s, 50 mm, same temperatures and fit: "
+              + ", ".join(f"{d} {100 * fast[d]['per_K']:+.3f} %/K" for d in DIRECTIONS))
         scan = [model_fade(params, measured, s) for s in shares]
         for d in DIRECTIONS:
             m, r = measured.directions[d], raw.directions[d]

@@ -101,17 +101,29 @@ def _shift(p_oil, c):
     return 2.0 * c / (p_oil + root) if p_oil > 0.0 else 0.5 * (root - p_oil)
 
 
+_E = tuple(1.0 / math.factorial(k) for k in range(2, 10))  # Taylor coefficients 1/2! … 1/9! of exp
+
+
+@jit
+def _exp_near(x):
+    """exp(x); a degree-9 Taylor polynomial for |x| < 0.02 (truncation < 4e-22), the library beyond."""
+    if abs(x) >= 0.02:
+        return math.exp(x)
+    return 1.0 + x * (1.0 + x * (_E[0] + x * (_E[1] + x * (_E[2] + x * (_E[3] + x * (_E[4] + x * (
+        _E[5] + x * (_E[6] + x * _E[7]))))))))
+
+
 @jit
 def _near_oil(p_oil, tangent, volume, gas_term, inv_k):
     """Newton in p from the near-oil start p_oil + δ (see :func:`solve_volume_pressure`).
 
-    δ solves δ² + p_oil·δ = g·K/V + δ₁²(p_oil + δ₁)/(2K), the equation with the oil term to
-    second order in δ/K, its cubic term taken at the tangent root δ₁; the exponential is
-    taken once at the start and relative to it in the steps (a polynomial, :func:`_exp`).
+    δ₁ solves δ² + p_oil·δ = g·K/V (the oil term's tangent at p_oil); δ adds the second-order
+    term δ₁²(p_oil + δ₁)/(2K) to the right side, to first order in it (one division). The
+    exponential is taken once at the start and relative to it in the steps (polynomials).
     """
     d1 = _shift(p_oil, tangent)
-    p_start = p_oil + _shift(p_oil, tangent + 0.5 * d1 * d1 * (p_oil + d1) * inv_k)
-    e_start = volume * math.exp((p_oil - p_start) * inv_k)
+    p_start = p_oil + d1 + 0.5 * d1 * d1 * (p_oil + d1) * inv_k / (2.0 * d1 + p_oil)
+    e_start = volume * _exp_near((p_oil - p_start) * inv_k)
     p = p_start
     for _ in range(100):
         e = e_start * _exp((p_start - p) * inv_k)

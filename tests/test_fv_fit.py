@@ -196,6 +196,10 @@ def test_cli_fit_with_paths_bounds_damping_and_velocities(tmp_path, disc):
     assert code == (0 if fit["fitted"] else 1) and isinstance(fit["verdict"], str)
     header = (out / "fit_points.csv").read_text().splitlines()[1]
     assert header.startswith("point,direction,commanded_velocity [m/s],reached_velocity [m/s]")
+    from damperlab.report import build_report
+
+    html = build_report([out], tmp_path / "report.html").read_text()
+    assert f"{fit['verdict']}; damping force" in html and "reached_velocity" in html  # verdict and table
     with pytest.raises(InputError, match="--velocities"):
         fv.run(parser.parse_args(["fv", "--velocities", "0.1,fast", "--out", str(tmp_path / "v")]))
     with pytest.raises(InputError, match="has no field"):

@@ -187,9 +187,16 @@ def fv_section(folders: Sequence[OutputFolder], story: Story) -> Section:
             inside = fit.get("all_inside")
             if inside is None:
                 inside = all(p.get("within", p.get("inside", True)) for p in fit["points"])
-            story.verdict("F–v fit", "ok" if inside else "fail",
-                          f"{f.label}: every fitted point {'inside' if inside else 'NOT all inside'} the target tolerance",
-                          ident)
+            if isinstance(fit.get("verdict"), str):  # fit.json version 2: converged and every point inside
+                ok = bool(fit.get("fitted"))
+                forces = f"; {fit['force_kind']} force" if isinstance(fit.get("force_kind"), str) else ""
+                story.verdict("F–v fit", "ok" if ok else "fail", f"{f.label}: {fit['verdict']}{forces}", ident)
+                for warning in fit.get("warnings") or []:
+                    story.verdict("F–v fit", "warn", f"{f.label}: {warning}", ident)
+            else:
+                story.verdict("F–v fit", "ok" if inside else "fail",
+                              f"{f.label}: every fitted point {'inside' if inside else 'NOT all inside'} the target "
+                              "tolerance", ident)
         section.parts.append(Part(f.label, blocks))
     figures = _fv_overlay(folders) if len(folders) > 1 else []
     figures += [p for f in folders for p in pictures(f)]

@@ -162,6 +162,15 @@ def test_one_cycle_is_one_line_input_error(tmp_path, cycles):
 
 def test_bad_options_are_input_errors():
     m = _synthetic(-0.005, 0, cycles=10)
-    for options in ({"fit": "quadratic"}, {"gas": "mean"}, {"level": 1.5}, {"n_boot": 10}, {"block": 0}):
+    for options in ({"fit": "quadratic"}, {"gas": "mean"}, {"level": 1.5}, {"n_boot": 10}, {"block": 0},
+                    {"discard_cycles": -1}, {"reference_temperature": -5.0}, {"convention": "compression-positive"}):
         with pytest.raises(InputError, match="synthetic_fade.csv"):
             fade_from_measurement(m, **options)
+
+
+def test_fade_coefficient_refuses_bad_input():
+    for args in (([300.0, 300.0], [1.0, 2.0]), ([300.0, 310.0], [1.0, -2.0]), ([300.0], [1.0])):
+        with pytest.raises(InputError):
+            fade_coefficient(*args, 300.0)
+    with pytest.raises(InputError, match="fit"):
+        fade_coefficient([300.0, 310.0], [1.0, 2.0], 300.0, "cubic")

@@ -84,8 +84,13 @@ def fade_coefficient(temperature, force, reference_temperature: float, fit: str 
     (float, float)
         c [1/K] (negative: the force falls as the damper warms) and F_ref [N].
     """
+    if fit not in FITS:
+        raise InputError(f"fade fit = {fit!r}: expected one of {', '.join(FITS)}")
     x = np.asarray(temperature, dtype=float) - reference_temperature
     y = np.asarray(force, dtype=float)
+    if len(x) != len(y) or len(x) < 2 or np.ptp(x) == 0 or not np.all(y > 0):
+        raise InputError(f"fade fit: need at least two distinct temperatures and as many positive forces, got "
+                         f"{len(x)} temperature(s) and {len(y)} force(s)")
     slope, intercept = _ols(x, np.log(y) if fit == "log-linear" else y)
     if fit == "log-linear":
         return float(slope), float(np.exp(intercept))
@@ -279,11 +284,20 @@ def fade_from_measurement(measurement: Measurement | str | Path, *, reference_te
             raise InputError(f"{where}: fade {what} = {value!r}: expected one of {', '.join(allowed)}")
     if not (0 < level < 1) or isinstance(n_boot, bool) or not isinstance(n_boot, int) or n_boot < 100:
         raise InputError(f"{where}: fade level = {level!r} must be in (0, 1) and n_boot = {n_boot!r} an integer >= 100")
+    if isinstance(discard_cycles, bool) or not isinstance(discard_cycles, int) or discard_cycles < 0:
+        raise InputError(f"{where}: fade discard_cycles = {discard_cycles!r}: must be an integer >= 0")
+    if reference_temperature is not None and not (np.isfinite(reference_temperature) and reference_temperature > 0):
+        raise InputError(f"{where}: fade reference_temperature = {reference_temperature!r}: must be a temperature in K")
+    if "convention" in fv_options:
+        raise InputError(f"{where}: fade works in the rebound-positive frame; convention= does not apply")
     for role, name in (("temperature", temperature_channel), ("force", force_channel),
                        ("displacement", displacement_channel)):
         if name not in m:
             raise InputError(f"{where}: no {role} channel {name!r} (has {', '.join(m.channels)}): "
                              "a fade needs force, displacement and temperature")
+        unit = {"temperature": "K", "force": "N", "displacement": "m"}[role]
+        if m.units.get(name) != unit:
+            raise InputError(f"{where}: channel {name!r} is in {m.units.get(name)!r}; a fade needs its {role} in {unit}")
     record = Measurement({"damper_force": m[force_channel], "stroke": m[displacement_channel],
                           "temperature": m[temperature_channel]}, m.sample_rate,
                          {"damper_force": "N", "stroke": "m", "temperature": "K"}, dict(m.metadata), m.synthetic)

@@ -19,7 +19,10 @@ zeta_v 1.2), started at the truth (the intervals describe the optimum the noise 
 estimate to; ``--from-prior`` starts at Table 3 instead, which tests the optimiser as well);
 prints how often each 95 % interval holds the truth and the lack-of-fit verdicts.
 
-Run: ``.venv/bin/python benchmarks/calibrate.py [--noise-floor] [--discrepancy] [--coverage N]``
+``--multi``: multi-test calibration (two random tests and an F–v ladder, known truth; see
+``benchmarks/calibrate_multi.py``), ``--repeats N`` noise seeds (``--duration`` default 2 s there).
+
+Run: ``.venv/bin/python benchmarks/calibrate.py [--noise-floor] [--discrepancy] [--coverage N] [--multi]``
 (a script, not a test).
 """
 
@@ -110,7 +113,14 @@ def main() -> None:
     parser.add_argument("--coverage", type=int, metavar="N", help="coverage over N noise realisations")
     parser.add_argument("--multistart", type=int, default=1, help="starts of the friction-freed fit (--discrepancy)")
     parser.add_argument("--from-prior", action="store_true", help="coverage runs start at Table 3, not the truth")
+    parser.add_argument("--multi", action="store_true", help="multi-test case (benchmarks/calibrate_multi.py)")
+    parser.add_argument("--repeats", type=int, default=1, help="noise seeds of the --multi case")
     args = parser.parse_args()
+    if args.multi:
+        from calibrate_multi import multi_case
+
+        duration = args.duration if args.duration != parser.get_default("duration") else 2.0
+        return multi_case(duration, args.repeats, args.workers)
     if args.discrepancy:
         return discrepancy_case(args.duration, args.method, args.multistart)
     if args.coverage:

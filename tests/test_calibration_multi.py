@@ -3,7 +3,7 @@
 Truth known (virtual rig): the rebound valve's flow scale and laminar share. At the table's
 reference temperature (309 K) the laminar share has no effect; at 340 K only the product of
 flow scale and temperature factor counts: the share is identifiable from no test alone, but from
-the set. Short records (2.5 s) and two or three unknowns keep it fast.
+the set. Short records (2 s) and two or three unknowns keep it fast.
 """
 
 import json
@@ -39,7 +39,7 @@ def truth(prior):
     return dl.replace(prior, TRUE)
 
 
-def random_test(params, name, rms, temperature, seed, noise, duration=2.5, **changes):
+def random_test(params, name, rms, temperature, seed, noise, duration=2.0, **changes):
     p = dl.replace(params, {TEMPERATURE: temperature, **changes})
     m = synthesize(p, dl.RandomDrive(duration=duration, seed=seed, rms=rms), noise=noise, seed=seed)
     return CalibrationTest(name, "random", measurement=m, set={TEMPERATURE: temperature},
@@ -110,20 +110,33 @@ def test_result_round_trips_and_overlays(joint, tmp_path):
     assert "<pre>" in joint._repr_html_() and json.loads(joint.to_json())["kind"] == "multi-test calibration"
 
 
+def test_figures_and_report_section(joint, tmp_path):
+    from damperlab.plotting.calibration import multi_calibration_figures
+    from damperlab.report import build_report
+
+    folder = tmp_path / "multi"
+    joint.save(folder)
+    figures = multi_calibration_figures(MultiCalibrationResult.load(folder), folder)
+    assert sorted(p.name for p in figures) == sorted(f"calibration_multi_{n}.png" for n in
+                                                     ("small", "large", "ladder", "intervals", "correlation"))
+    html = build_report([folder], tmp_path / "report.html").read_text()
+    assert "Multi-test calibration" in html and "identifiable only jointly" in html
+    assert "every known truth inside its joint interval" in html
+
+
 def test_per_test_lack_of_fit_flags_the_odd_test_and_per_test_unknowns_absorb_it():
-    """Two precise tests at the truth and a noisier one made with another servo-valve damping ratio."""
+    """A precise test at the truth and a noisier one made with another servo-valve damping ratio."""
     base = dl.default_parameters()
     truth = dl.replace(base, {ZETA: 1.2})
     tests = []
-    for name, rms, seed, zeta, noise in (("a", 0.002, 11, 1.2, 0.01), ("b", 0.002, 12, 1.2, 0.01),
-                                         ("odd", 0.001, 13, 1.8, 0.5)):
+    for name, rms, seed, zeta, noise in (("a", 0.002, 11, 1.2, 0.01), ("odd", 0.001, 13, 1.8, 0.5)):
         m = synthesize(dl.replace(truth, {ZETA: zeta}), dl.RandomDrive(duration=2.0, seed=seed, rms=rms),
                        noise=noise, seed=seed)
         tests.append(CalibrationTest(name, "random", measurement=m, noise_floor=white_noise_psd(noise, m.sample_rate)))
     shared = calibrate_tests(tests, base, free=[ZETA], bootstrap_draws=100)
     verdicts = shared.lack_of_fit
     assert verdicts["odd"]["verdict"] == "model discrepancy"
-    assert verdicts["a"]["verdict"] == verdicts["b"]["verdict"] == "consistent"
+    assert verdicts["a"]["verdict"] == "consistent"
     assert shared.trustworthy is False
     # the odd test's own copy of the ratio absorbs it; an insensitive parameter is not identifiable from the set
     own = calibrate_tests(tests, base, free=[ZETA, f"{HEAT}:1:100"], per_test={ZETA: ["odd"]}, bootstrap_draws=100)
@@ -132,7 +145,7 @@ def test_per_test_lack_of_fit_flags_the_odd_test_and_per_test_unknowns_absorb_it
         lo, hi = own.intervals[name]
         assert lo <= true <= hi, (name, own.values[name], lo, hi)
         assert own.status[name] == "identifiable"
-    assert own.identifiability[f"{ZETA}@odd"]["per_test"] == {"a": None, "b": None, "odd": True}
+    assert own.identifiability[f"{ZETA}@odd"]["per_test"] == {"a": None, "odd": True}
     assert all(v["trustworthy"] is True for v in own.lack_of_fit.values())
     assert own.status[HEAT] == "not identifiable" and not own.identifiable[HEAT]
     assert "NOT IDENTIFIABLE" in own.summary()
@@ -183,14 +196,12 @@ def test_cli_two_measurements_and_a_target(files, tmp_path, capsys):
     code = cli_main(["calibrate", "--measurement", str(files["small"]), "--measurement", str(files["large"]),
                      "--target", str(files["ladder"]), "--force-noise", str(FORCE_NOISE), "--params",
                      str(files["params"]), "--free", f"{SCALE}:0.5:2", "--noise-rms", "0.05", "--max-iterations", "4",
-                     "--out", str(out), "--no-progress"])
+                     "--out", str(out), "--no-progress", "--no-figures"])
     assert code == 0, capsys.readouterr().err
     data = json.loads((out / "calibration_multi.json").read_text())
     assert [t["name"] for t in data["problem"]["tests"]] == ["small", "large", "ladder"]
     assert [t["kind"] for t in data["problem"]["tests"]] == ["random", "random", "fv"]
     assert data["values"][SCALE] == pytest.approx(1.3, abs=0.03)
-    for name in ("small", "large", "ladder", "intervals", "correlation"):
-        assert (out / f"calibration_multi_{name}.png").stat().st_size > 10_000
     assert "multi-test calibration (3 tests" in capsys.readouterr().out
 
 

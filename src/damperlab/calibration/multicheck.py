@@ -10,10 +10,14 @@ sandwich (``"robust"``) takes each random test's Welch bin correlation as a diag
 Per test, the test's own rows — residual and Jacobian columns of the unknowns that reach it,
 undone of the test's weight and noise scale — give
 
-- its **lack of fit**: random tests by :func:`~damperlab.calibration.lackoffit.lack_of_fit`
-  against their own Welch noise statistics; F–v tests with a force noise by a χ² test of
-  Σ r² (r in σ, fitted directions projected out, m − n degrees of freedom), F–v tests with a
-  tolerance only by the band: how many peak forces lie outside it;
+- its **lack of fit**, of the joint fit's residual on this test: random tests by
+  :func:`~damperlab.calibration.lackoffit.lack_of_fit` against their own Welch noise records,
+  from which the *stacked* fit's directions are projected out (d − J J⁺ d over all tests, then
+  this test's rows: a test cannot hide a discrepancy by moving a shared parameter that the
+  other tests pin down; tests without a noise model add no noise to the projection); F–v
+  tests with a force noise by a χ² test of Σ r² (r in σ) with m − tr(H_tt) degrees of freedom
+  (H the stacked hat matrix); F–v tests with a tolerance only by the band: how many peak
+  forces lie outside it;
 - its **identifiability**: the interval and effect flags of a calibration of this test alone,
   linearised at the joint estimate.
 

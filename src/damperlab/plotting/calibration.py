@@ -188,7 +188,10 @@ def _test_entry(result, test: str) -> dict:
 def _verdict_title(result, test: str) -> tuple[str, str]:
     verdict = result.lack_of_fit.get(test, {})
     bad = verdict.get("trustworthy") is False
-    return ("LACK OF FIT: " if bad else "") + verdict.get("message", "")[:110], ESTIMATE if bad else MEASURED
+    import textwrap
+
+    text = ("LACK OF FIT: " if bad else "") + verdict.get("message", "")
+    return "\n".join(textwrap.wrap(text, 95)[:3]), ESTIMATE if bad else MEASURED
 
 
 def multi_psd_figure(result, test: str):
@@ -240,7 +243,7 @@ def multi_fv_figure(result, test: str):
     ax.set_xlabel("peak velocity [m/s] (rebound > 0)")
     ax.set_ylabel("peak force [N] (rebound > 0)")
     title, colour = _verdict_title(result, test)
-    ax.set_title(f"Test {test} (F-v ladder): {title}", fontsize=8, color=colour)
+    ax.set_title(f"Test {test} (F-v ladder)\n{title}", fontsize=8, color=colour)
     ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3)
     return fig

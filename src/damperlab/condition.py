@@ -28,6 +28,7 @@ into tension).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
@@ -108,10 +109,21 @@ def is_active(params: Parameters) -> bool:
     return bool(params.damper.thermal.enabled or params.damper.gas.enabled)
 
 
+_LAST = (None, (0.0, 0.0))  # the last parameter set's (oil mass, fixed free-gas fraction): a run asks ~5 times a chunk
+
+
+def _oil_and_nuclei(params: Parameters) -> tuple[float, float]:
+    last = _LAST  # one read: another thread may replace it
+    if last[0] is not params:
+        d = derive(params)
+        last = (params, (d.oil_mass * (1.0 - d.free_gas_fraction), d.free_gas_fraction))
+        globals()["_LAST"] = last
+    return last[1]
+
+
 def oil_mass(params: Parameters) -> float:
     """Gas-free oil in the damper [kg]."""
-    d = derive(params)
-    return d.oil_mass * (1.0 - d.free_gas_fraction)
+    return _oil_and_nuclei(params)[0]
 
 
 def initial_condition(params: Parameters, base: CompiledModel | None = None) -> DamperCondition:
@@ -139,12 +151,17 @@ def initial_condition(params: Parameters, base: CompiledModel | None = None) -> 
 
 def _properties(params: Parameters, temperature: float) -> tuple[float, float]:
     """Viscosity ratio ν/ν_ref and density ratio ρ/ρ_ref at ``temperature`` (1, 1 with the thermal model off)."""
-    th, fl = params.damper.thermal, params.damper.fluid
+    th = params.damper.thermal
     if not th.enabled:
         return 1.0, 1.0
-    nu = walther_viscosity([temperature, fl.temperature], th.viscosity_temperature_low, th.viscosity_low,
+    return _ratios(th, params.damper.fluid.temperature, float(temperature))
+
+
+@functools.lru_cache(maxsize=64)
+def _ratios(th, t_ref: float, temperature: float) -> tuple[float, float]:
+    nu = walther_viscosity([temperature, t_ref], th.viscosity_temperature_low, th.viscosity_low,
                            th.viscosity_temperature_high, th.viscosity_high)
-    return float(nu[0] / nu[1]), float(oil_density(temperature, 1.0, fl.temperature, th.thermal_expansion))
+    return float(nu[0] / nu[1]), float(oil_density(temperature, 1.0, t_ref, th.thermal_expansion))
 
 
 def model_at(base: CompiledModel, params: Parameters, condition: DamperCondition,
@@ -253,7 +270,7 @@ def _advance_gas(condition, params, signals, rate, model, end_masses):
     work = np.array([0.0, 0.0, 0.0, condition.dissolved_gas, condition.charge_gas])
     base_energy = np.ascontiguousarray(signals[_S["base_valve_power"]]) / rate
     exchange(masses, _mass_flows(signals, c), share, capacity, base_energy, float(rate),
-             derive(params).free_gas_fraction, *factor, gas.entrainment / _properties(params, condition.temperature)[0],
+             _oil_and_nuclei(params)[1], *factor, gas.entrainment / _properties(params, condition.temperature)[0],
              free, added, work)
     state = {"rebound_free_gas": float(free[0]), "compression_free_gas": float(free[1]),
              "reserve_free_gas": float(free[2]), "dissolved_gas": float(work[3]), "charge_gas": float(work[4])}

@@ -167,12 +167,12 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
     channels = {name: signals[i].copy() for i, name in enumerate(SIGNAL_NAMES)}
     units = dict(SIGNALS)
     if slow:
-        lengths = [p.shape[0] for p in pieces]
+        lengths, oil = [p.shape[0] for p in pieces], oil_mass(params)
         fractions = {f"{chamber}_gas_fraction": [m.constants[CONSTANTS.index(f"{chamber}_gas_fraction")]
                                                  for _, _, m in starts]
                      for chamber in ("rebound", "compression", "reserve")}
         for name, values in (("oil_temperature", [c.temperature for c in held]),
-                             ("free_gas_ratio", [c.free_gas / oil_mass(params) for c in held]), *fractions.items(),
+                             ("free_gas_ratio", [c.free_gas / oil for c in held]), *fractions.items(),
                              ("dissolved_gas_mass", [c.dissolved_gas for c in held]),
                              ("charge_gas_mass", [c.charge_gas for c in held])):
             channels[name] = np.repeat(np.asarray(values, dtype=float), lengths)

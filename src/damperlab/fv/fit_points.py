@@ -77,17 +77,18 @@ def compare_to_target(result: FVResult, target: FVTarget, *, force_kind: str = "
             force = float(r[f"{direction}_force"][i]) - offset
             goal, tol = (float(a) for a in target.force_at(direction, speed))
             v = np.asarray(getattr(target, f"{direction}_velocity"))
-            rows.append(_row(i, direction, float(nominal[i]), float(speed), force, goal, tol,
-                             not 0.99 * v[0] <= speed <= 1.01 * v[-1]))
+            rows.append(point_row(i, direction, float(nominal[i]), float(speed), force, goal, tol,
+                                  not 0.99 * v[0] <= speed <= 1.01 * v[-1]))
     if not math.isnan(target.gas_force):
         slowest = int(np.argmin(r["rebound_velocity"] - r["compression_velocity"]))
         speed = float(0.5 * (r["rebound_velocity"][slowest] - r["compression_velocity"][slowest]))
-        rows.append(_row(slowest, "gas", math.nan, speed, float(r["gas_force"][slowest]), target.gas_force,
-                         target.gas_force_tolerance, False))
+        rows.append(point_row(slowest, "gas", math.nan, speed, float(r["gas_force"][slowest]), target.gas_force,
+                              target.gas_force_tolerance, False))
     return rows
 
 
-def _row(point, direction, commanded, speed, force, goal, tol, extrapolated) -> dict[str, Any]:
+def point_row(point, direction, commanded, speed, force, goal, tol, extrapolated) -> dict[str, Any]:
+    """One row of :func:`compare_to_target` (speeds [m/s], forces [N], rebound-positive)."""
     deviation = force - goal
     shift = speed / commanded - 1.0 if commanded > 0 else math.nan
     return {"point": point, "direction": direction, "commanded_velocity": commanded, "speed": speed,

@@ -25,6 +25,7 @@ from ..simulation import simulate
 from .characterise import PHASE_POINTS, STROKE_MARGIN
 from .programme import FVProgramme, load_programme
 from .signals import analyse_cycle, find_reversals
+from .fit_points import point_row
 from .target import FVTarget
 
 PEAK_KEYS = ("rebound_force", "compression_force", "rebound_velocity", "compression_velocity")
@@ -48,7 +49,8 @@ def fv_peaks(params: Parameters, programme: FVProgramme | str = "quick") -> dict
     -------
     dict
         ``rebound_force``, ``compression_force`` [N] and ``rebound_velocity``,
-        ``compression_velocity`` [m/s], one value per point (arrays).
+        ``compression_velocity`` [m/s], one value per point (arrays), and the programme's
+        ``nominal_velocity`` [m/s].
 
     Raises
     ------
@@ -65,6 +67,7 @@ def fv_peaks(params: Parameters, programme: FVProgramme | str = "quick") -> dict
         raise InputError(f"F–v programme {programme.name!r}: amplitude {max(programme.amplitudes):.4g} m exceeds "
                          f"{STROKE_MARGIN:.0%} of the damper's stroke limit ({limit / STROKE_MARGIN:.4g} m)")
     out = {k: np.empty(programme.n_points) for k in PEAK_KEYS}
+    out["nominal_velocity"] = np.asarray(programme.velocities, dtype=float)
     options = _options()
     for i in range(programme.n_points):
         result = simulate(params, programme.drive(i), output_rate=programme.output_rate, substeps=programme.substeps,
@@ -81,16 +84,15 @@ def fv_peaks(params: Parameters, programme: FVProgramme | str = "quick") -> dict
 
 def compare_peaks(peaks: dict[str, np.ndarray], target: FVTarget) -> list[dict[str, Any]]:
     """Each point of :func:`fv_peaks` against ``target``, as :func:`damperlab.fv.compare_to_target` rows
-    (without the gas row): ``point``, ``direction``, ``speed`` [m/s], ``force``, ``target_force``,
-    ``tolerance``, ``deviation`` [N], ``normalised`` [-], ``inside``."""
+    (without the gas row; the keys are listed there)."""
     rows = []
+    nominal = peaks.get("nominal_velocity", np.full(len(peaks["rebound_force"]), np.nan))
     for i in range(len(peaks["rebound_force"])):
         for direction, speed in (("rebound", peaks["rebound_velocity"][i]),
                                  ("compression", -peaks["compression_velocity"][i])):
             force = float(peaks[f"{direction}_force"][i])
             goal, tol = (float(a) for a in target.force_at(direction, speed))
-            deviation = force - goal
-            rows.append({"point": i, "direction": direction, "speed": float(speed), "force": force,
-                         "target_force": goal, "tolerance": tol, "deviation": deviation,
-                         "normalised": deviation / tol, "inside": bool(abs(deviation) <= tol)})
+            v = np.asarray(getattr(target, f"{direction}_velocity"))
+            rows.append(point_row(i, direction, float(nominal[i]), float(speed), force, goal, tol,
+                                  not 0.99 * v[0] <= speed <= 1.01 * v[-1]))
     return rows

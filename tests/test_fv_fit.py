@@ -17,7 +17,7 @@ from damperlab.errors import InputError
 from damperlab.fv import FVTarget, damping_target, fit_fv, fv_from_model, load_programme
 from damperlab.fv.fit import _uncertainty
 from damperlab.fv.fit_parameters import bounds_of, parse_free, plausible_range, resolve_free
-from damperlab.fv.fit_points import band_text, compare_to_target, verdict, velocity_warnings
+from damperlab.fv.fit_points import band_text, compare_to_target, ladder_warnings, verdict, velocity_warnings
 from damperlab.model import static_gas_force
 
 R = "damper.valves.piston_rebound."
@@ -105,6 +105,7 @@ def test_reached_velocity_is_compared_and_warned_about(paper):
     assert rebound_fast["velocity_shift"] == pytest.approx(rebound_fast["speed"] - 1.0)
     warnings = velocity_warnings(rows)
     assert len(warnings) == 1 and warnings[0].startswith("point 1 rebound: the tester reached")
+    assert [w.split(" (")[0] for w in ladder_warnings(result)] == [warnings[0].split(" (")[0]]  # without a target
     assert all(r["inside"] and abs(r["deviation"]) < 1e-9 for r in rows)  # the same run: on its own target
 
 

@@ -144,7 +144,7 @@ def initial_condition(params: Parameters, base: CompiledModel | None = None) -> 
     base = base if base is not None else compile_parameters(params)
     y = equilibrium_state(params, model_at(base, params, even))
     x = free / (oil + free)
-    rebound, compression = x * y[4], x * y[5]
+    rebound, compression = float(x * y[4]), float(x * y[5])
     return dataclasses.replace(even, rebound_free_gas=rebound, compression_free_gas=compression,
                                reserve_free_gas=free - rebound - compression)
 

@@ -6,7 +6,12 @@ tight-tolerance reference of the same model (max over the 0–500 Hz bins, dB); 
 model through ``scipy.integrate.solve_ivp`` (LSODA) with a pure-Python right-hand side — the
 model code run with numba disabled — timed in this run, with the speed ratio.
 
-Usage: python benchmarks/simulate.py [--runs 5] [--baseline-runs 3] [--skip-baseline]
+With ``--against SRC`` (the ``src`` folder of another version, e.g. from
+``git archive <rev> src | tar -x -C /tmp/old``) the 10 s test with each physics switch is also
+timed for that version, in child processes alternating with this tree's (``--rounds`` of
+each), so that both see the same machine load; medians over all runs.
+
+Usage: python benchmarks/simulate.py [--runs 5] [--baseline-runs 3] [--skip-baseline] [--against SRC [--rounds 5]]
 """
 
 from __future__ import annotations
@@ -55,12 +60,65 @@ print(json.dumps({"seconds": elapsed, "status": int(sol.status), "nfev": int(sol
 """
 
 
+CHILD_SWITCHES = """
+import json, statistics, sys, time
+sys.path.insert(0, SRC)
+import damperlab as dl
+from damperlab.programmes import with_physics
+p = dl.default_parameters()
+drive = dl.RandomDrive.from_test(p.test)
+cases = {"all off": p, "thermal on": with_physics(p, gas=False), "gas release on": with_physics(p, thermal=False),
+         "thermal + gas on": with_physics(p)}
+for params in cases.values():  # load (or compile) every code path first
+    dl.simulate(params, dl.RandomDrive(duration=0.05, seed=0), settle_time=0.0, accuracy_estimate=False)
+times = {label: [] for label in cases}
+cpu = {label: [] for label in cases}
+for _ in range(RUNS):
+    for label, params in cases.items():
+        t, c = time.perf_counter(), time.process_time()
+        dl.simulate(params, drive, accuracy_estimate=False)
+        times[label].append(time.perf_counter() - t)
+        cpu[label].append(time.process_time() - c)
+print(json.dumps({"version": dl.__file__, "times": times, "cpu": cpu}))
+"""
+
+
+def compare_versions(against: str, rounds: int, runs: int) -> None:
+    """Physics-switch timings of this tree and of ``against`` in alternating child processes."""
+    here = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src")
+    trees = {"this tree": here, "--against": os.path.abspath(against)}
+    times = {name: {} for name in trees}
+    cpu = {name: {} for name in trees}
+    with tempfile.TemporaryDirectory() as cache:
+        for _ in range(rounds):
+            for name, src in trees.items():
+                env = dict(os.environ, NUMBA_CACHE_DIR=os.path.join(cache, name.strip("-").replace(" ", "_")))
+                child = CHILD_SWITCHES.replace("SRC", repr(src)).replace("RUNS", str(runs))
+                run = subprocess.run([sys.executable, "-c", child], env=env, capture_output=True, text=True,
+                                     check=True)
+                out = json.loads(run.stdout.strip().splitlines()[-1])
+                for label, values in out["times"].items():
+                    times[name].setdefault(label, []).extend(values)
+                    cpu[name].setdefault(label, []).extend(out["cpu"][label])
+    print(f"physics switches, this tree vs {against} (alternating child processes, {rounds} rounds of {runs}; "
+          f"median s per 10 s test, no accuracy estimate):")
+    for label in times["this tree"]:
+        new, old = (statistics.median(times[name][label]) for name in trees)
+        new_cpu, old_cpu = (statistics.median(cpu[name][label]) for name in trees)
+        print(f"  {label:17s} this tree {new:.3f} s, --against {old:.3f} s ({new / old:.2f}x; "
+              f"CPU {new_cpu:.3f} / {old_cpu:.3f} s; {len(times['this tree'][label])} runs each)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--baseline-runs", type=int, default=3)
     parser.add_argument("--skip-baseline", action="store_true")
+    parser.add_argument("--against", help="src folder of another version: time the physics switches of both")
+    parser.add_argument("--rounds", type=int, default=5)
     args = parser.parse_args()
+    if args.against:
+        compare_versions(args.against, args.rounds, max(1, args.runs // args.rounds))
 
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)

@@ -134,7 +134,8 @@ def test_gas_released_in_the_compression_chamber_reaches_the_reserve_through_the
     model = _chunk_model(gas, cond, sig)
     c = dict(zip(CONSTANTS, model.constants))
     # the reserve's emulsion at rho_res fills what the charge leaves: the pressure that says so
-    sig[m("reserve_pressure")] = c["gas_mass"] * c["rt_over_m"] / (c["reserve_volume"] - sig[m("reserve_mass")] / rho_res)
+    charge_volume = c["reserve_volume"] - sig[m("reserve_mass")] / rho_res
+    sig[m("reserve_pressure")] = c["gas_mass"] * c["rt_over_m"] / charge_volume
     sig[m("base_flow")] = q
     x_com = cond.compression_free_gas / m_com0
     after, added = advance(cond, gas, sig, rate, model, (m_reb, m_com0 - mass_flow * t[-1]))

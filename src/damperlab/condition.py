@@ -113,11 +113,11 @@ _LAST = (None, (0.0, 0.0))  # the last parameter set's (oil mass, fixed free-gas
 
 
 def _oil_and_nuclei(params: Parameters) -> tuple[float, float]:
+    global _LAST
     last = _LAST  # one read: another thread may replace it
     if last[0] is not params:
         d = derive(params)
-        last = (params, (d.oil_mass * (1.0 - d.free_gas_fraction), d.free_gas_fraction))
-        globals()["_LAST"] = last
+        last = _LAST = (params, (d.oil_mass * (1.0 - d.free_gas_fraction), d.free_gas_fraction))
     return last[1]
 
 
@@ -131,8 +131,6 @@ def initial_condition(params: Parameters, base: CompiledModel | None = None) -> 
     ``fluid.temperature``), the free gas of ``fluid.gas_oil_mass_ratio`` spread evenly (the same
     fraction in every chamber's emulsion at the static equilibrium), the derived charge, and
     dissolved gas at ``gas.initial_saturation`` of saturation at the charge pressure."""
-    from .model import compile_parameters
-
     d, fl = derive(params), params.damper.fluid
     temperature = float(params.test.initial_temperature if params.damper.thermal.enabled else fl.temperature)
     oil = oil_mass(params)

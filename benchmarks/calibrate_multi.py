@@ -3,7 +3,9 @@
 Truth (virtual rig, thermal model on): rebound-valve flow scale 1.3 and laminar share 0.5
 (prior 1.0 and 0.3). Tests: a random test of 1 mm rms at the valve table's reference
 temperature (309 K, 0.05 m/s^2 noise), one of 3 mm rms hot (340 K, 0.4 m/s^2 noise), and the
-``quick`` F–v ladder at 309 K with 10 N peak-force noise. At 309 K the laminar share has no
+``quick`` F–v ladder at 309 K with 10 N peak-force noise (replayed with the ``quick`` programme it
+was made with: commanding the target's reached velocities instead, the default, leaves up to
+0.24 σ per point at the truth, from the tester's lag). At 309 K the laminar share has no
 effect; at 340 K only its product with the flow scale counts: it is identifiable only jointly.
 Prints each value with its joint interval, the truth, the status, and each test's lack of fit;
 ``--repeats N`` repeats with N noise seeds and counts how often each interval holds the truth.
@@ -45,7 +47,7 @@ def make_tests(duration: float, seed: int) -> tuple[list[CalibrationTest], dl.Pa
                       (50.0,) * n, tuple(-peaks["compression_velocity"]),
                       tuple(peaks["compression_force"] + FORCE_NOISE * rng.standard_normal(n)), (50.0,) * n,
                       name="quick ladder at the truth")
-    tests.append(CalibrationTest("ladder", "fv", target=target, force_noise=FORCE_NOISE))
+    tests.append(CalibrationTest("ladder", "fv", target=target, force_noise=FORCE_NOISE, programme="quick"))
     return tests, prior
 
 

@@ -59,7 +59,7 @@ def ladder_target(params, seed=5, name="ladder"):
 def tests(truth):
     # 1 mm rms at the reference temperature, 3 mm rms hot (noisier sensor), one F–v ladder
     return [random_test(truth, "small", 0.001, 309.0, 1, 0.05), random_test(truth, "large", 0.003, 340.0, 2, 0.4),
-            CalibrationTest("ladder", "fv", target=ladder_target(truth), force_noise=FORCE_NOISE)]
+            CalibrationTest("ladder", "fv", target=ladder_target(truth), force_noise=FORCE_NOISE, programme="quick")]
 
 
 @pytest.fixture(scope="module")

@@ -11,6 +11,10 @@ residual over a band, free parameters with bounds and transforms) → an optimis
     result = calibrate("test.csv", free=["damper.topmount.damping", "rig.servo_valve.damping_ratio"])
     print(result.summary())
     result.save("calibration")
+
+Several tests at once (random tests, F–v ladders; shared or per-test unknowns, joint
+intervals, per-test lack of fit): :func:`calibrate_tests` with :class:`CalibrationTest`
+(:mod:`~damperlab.calibration.multitest`, ``multicheck``, ``multiresult``, ``problemfile``).
 """
 
 from .calibrate import calibrate

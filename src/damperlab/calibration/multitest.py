@@ -83,7 +83,10 @@ class CalibrationTest:
         by the target's tolerance, and the lack-of-fit of this test is a band check.
     programme : FVProgramme or str, optional
         ``fv``: the ladder (default: the ``quick`` preset at the target's velocities and
-        stroke amplitudes).
+        stroke amplitudes). Give the programme the target was measured with where it is
+        known: the default commands the velocities the target *reached*, and the tester's
+        lag then moves each point (on the ``quick`` ladder at a known truth, up to 2.4 N per
+        point, 0.24 of a 10 N force noise; none with the target's own programme).
     truth : mapping, optional
         Known true values ``{path: value}`` (synthetic tests), for reports.
     """

@@ -204,3 +204,22 @@ def test_cli_missing_file_exits_2(files, capsys, tmp_path):
                  "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err.strip()
     assert code == 2 and "none.csv" in err and len(err.splitlines()) == 1, err
+
+
+def test_figures_with_measured_fv_ladders(moved, tmp_path):
+    """The F–v overlay draws each part's measured ladder (with tolerance) and the fitted peaks."""
+    import dataclasses
+
+    from damperlab.plotting.diagnosis import diagnosis_figures, fv_figure
+
+    target = {"rebound_velocity": [0.1, 0.5], "rebound_force": [700.0, 2000.0], "rebound_tolerance": [70.0, 200.0],
+              "compression_velocity": [-0.1, -0.5], "compression_force": [-600.0, -900.0],
+              "compression_tolerance": [60.0, 90.0]}
+    estimate = {k: v for k, v in target.items() if not k.endswith("tolerance")}
+    overlay = {"fv1": {"kind": "fv", "target": target, "estimate": estimate, "start": estimate}}
+    result = dataclasses.replace(moved, golden=dataclasses.replace(moved.golden, overlays={**moved.golden.overlays,
+                                                                                          **overlay}))
+    ax = fv_figure(result).axes[0]
+    assert len(ax.containers) == 2  # the golden ladder's rebound and compression points with error bars
+    names = [p.name for p in diagnosis_figures(result, tmp_path)]
+    assert names == ["diagnosis_changes.png", "diagnosis_psd.png", "diagnosis_fv.png"]

@@ -105,7 +105,10 @@ def test_changes_by_hand_bonferroni_interval_and_ranking():
     assert gas.upper == pytest.approx(10 ** (d + z * se) - 1, rel=1e-3)
     assert gas.z == pytest.approx(abs(d) / se)
     assert friction.lower < 0 < friction.upper
-    assert changes(golden, part, cands, min_change=0.25)[0].moved is False  # -20 % is below a 25 % tolerance
+    tolerant = changes(golden, part, cands, min_change=0.25)
+    assert tolerant[0].moved is False  # -20 % is below a 25 % tolerance
+    assert verdict(tolerant, golden, part, 0.25).startswith("no change of at least 25 %; changed by less than 25 % "
+                                                            "(within the tolerance): gas charge −20.0 %")
 
 
 def test_candidates_the_tests_cannot_tell_apart_are_not_ranked():

@@ -100,14 +100,15 @@ def verdict(rows: Sequence[Change], golden: PartFit, part: PartFit, min_change: 
     small = [c for c in rows if c.identifiable and not c.moved and (c.lower > 0 or c.upper < 0)]
     unknown = [c for c in rows if not c.identifiable]
     if moved:
-        text = "; ".join(c.text() for c in moved) + (" moved" if len(moved) > 1 else " moved")
-        rest = [c for c in rows if c.identifiable and not c.moved]
+        text = "; ".join(c.text() for c in moved) + " moved"
+        rest = [c for c in rows if c.identifiable and not c.moved and c not in small]
         text += "; others within their intervals" if rest else ""
     else:
         text = "no significant change: every identifiable candidate within its interval" if not small else \
-            "no change of at least the tolerance"
+            f"no change of at least {100 * min_change:g} %"
     if small:
-        text += f"; changed by less than {100 * min_change:g} %: " + ", ".join(c.text() for c in small)
+        text += f"; changed by less than {100 * min_change:g} % (within the tolerance): " + \
+            ", ".join(c.text() for c in small)
     if unknown:
         text += "; not identifiable from these tests: " + ", ".join(c.name for c in unknown)
     if golden.misfit:

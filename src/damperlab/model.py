@@ -214,11 +214,15 @@ def evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, dy, sig):
     if vol_reb <= 0.0 or vol_com <= 0.0:  # the stroke left the damper: floored, so the call stays finite
         vol_reb = max(vol_reb, 1e-3 * v_reb0)
         vol_com = max(vol_com, 1e-3 * v_com0)
-    # each chamber's emulsion with its own free-gas fraction (x_g: rebound)
-    p_reb = damper.chamber_pressure(m_reb, vol_reb, (1.0 - x_g) / rho0, x_g * rt_m, p0, K)
-    p_com = damper.chamber_pressure(m_com, vol_com, (1.0 - x_com) / rho0, x_com * rt_m, p0, K)
+    # each chamber's emulsion with its own free-gas fraction (x_g: rebound); per kg (1 − x)/ρ0 and x·R·T/M
+    oil_term = (1.0 - x_g) / rho0
+    gas_term = x_g * rt_m
+    oil_com, gas_com = (oil_term, gas_term) if x_com == x_g else ((1.0 - x_com) / rho0, x_com * rt_m)
+    oil_res, gas_res = (oil_term, gas_term) if x_res == x_g else ((1.0 - x_res) / rho0, x_res * rt_m)
+    p_reb = damper.chamber_pressure(m_reb, vol_reb, oil_term, gas_term, p0, K)
+    p_com = damper.chamber_pressure(m_com, vol_com, oil_com, gas_com, p0, K)
     m_res = m_total - m_reb - m_com
-    p_res = damper.reserve_pressure(m_res, m_gas, v_res, (1.0 - x_res) / rho0, x_res * rt_m, rt_m, p0, K)
+    p_res = damper.reserve_pressure(m_res, m_gas, v_res, oil_res, gas_res, rt_m, p0, K)
     q_piston, q_base, q_rg = damper.valve_flows(p_reb, p_com, p_res, tx, ty, td, tn, scales, delta)
     rho_res = 1.0 / emulsion_specific_volume(p_res, rho0, K, p0, x_res, rt_m)
     dm_reb, dm_com, dm_res = damper.mass_rates(q_piston, q_base, q_rg, m_reb / vol_reb, m_com / vol_com, rho_res)

@@ -85,6 +85,9 @@ class WarmUpTest:
         start, end = self.warm.attrs["initial_condition"], self.warm.attrs["final_condition"]
         lines = [f"warm-up: {start['temperature'] - 273.15:.1f} -> {end['temperature'] - 273.15:.1f} degC, free gas "
                  f"{start['free_gas'] * 1e6:.3g} -> {end['free_gas'] * 1e6:.3g} mg",
+                 "  free gas at the end, rebound / compression / reserve oil: " + " / ".join(
+                     f"{end[f'{chamber}_free_gas'] * 1e6:.3g}" for chamber in ("rebound", "compression", "reserve"))
+                 + " mg",
                  f"{'band [Hz]':>12} {'before':>9} {'after':>9} {'change':>8}"]
         for (lo, hi), a, b in zip(self.bands, self.rms_before, self.rms_after):
             lines.append(f"{lo:5.0f}-{hi:<6.0f} {a:9.3f} {b:9.3f} {100 * (b / a - 1):+7.1f} %")

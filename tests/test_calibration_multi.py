@@ -151,10 +151,30 @@ def test_per_test_lack_of_fit_flags_the_odd_test_and_per_test_unknowns_absorb_it
     assert "NOT IDENTIFIABLE" in own.summary()
 
 
+def test_sine_test_harmonics_recover_the_servo_valve_damping():
+    base = dl.default_parameters()
+    noise = 0.05
+    m = synthesize(dl.replace(base, {ZETA: 1.2}), dl.SineDrive(amplitude=0.003, frequency=8.0, cycles=20),
+                   noise=noise, seed=3)
+    test = CalibrationTest("sine8", "sine", measurement=m, noise_floor=white_noise_psd(noise, m.sample_rate),
+                           harmonics=5)
+    result = calibrate_tests([test], base, free=[ZETA])
+    lo, hi = result.intervals[ZETA]
+    assert lo <= 1.2 <= hi and hi - lo < 0.05, (result.values[ZETA], lo, hi)
+    assert result.lack_of_fit["sine8"]["verdict"] == "consistent"
+    overlay = result.overlays["sine8"]
+    assert overlay["kind"] == "sine" and overlay["frequency"] == pytest.approx(8.0, rel=1e-4)
+    assert overlay["harmonic"][0] == 1 and len(overlay["estimate"]["amplitude"]) == len(overlay["harmonic"])
+    with pytest.raises(InputError, match="needs the sensor's noise"):
+        calibrate_tests([CalibrationTest("s", "sine", measurement=m)], base, free=[ZETA])
+
+
 def test_calibration_test_and_problem_errors(prior):
     m = synthesize(prior, dl.RandomDrive(duration=1.0, seed=1))
-    with pytest.raises(InputError, match="kind 'sine'"):
-        CalibrationTest("x", "sine", measurement=m)
+    with pytest.raises(InputError, match="kind 'square'"):
+        CalibrationTest("x", "square", measurement=m)
+    with pytest.raises(InputError, match="harmonics"):
+        CalibrationTest("x", "sine", measurement=m, harmonics=0)
     with pytest.raises(InputError, match="weight"):
         CalibrationTest("x", measurement=m, weight=-1)
     with pytest.raises(InputError, match="test name"):
@@ -253,6 +273,7 @@ def test_cli_problem_file_with_per_test_unknowns(files, tmp_path, capsys):
     ("weight = -1", "", "weight = -1 must be positive"),
     ('band = "all"', "", "band = 'all'"),
     ("force_noise = 3", "", "key 'force_noise' does not apply to a random test"),
+    ("harmonics = 3", "", "key 'harmonics' does not apply to a random test"),
     ("", 'metod = "lm"', "unknown key 'metod' (did you mean 'method'?)"),
     ("", "seed = -2", "seed = -2"),
     ('[test.set]\n"test.initial_temprature" = 300', "", "test.initial_temprature"),
@@ -268,8 +289,11 @@ def test_bad_problem_file_missing_test_file_and_kind(files, tmp_path, capsys):
     problem = write_problem(tmp_path, files)
     problem.write_text(problem.read_text().replace('kind = "fv"', 'kind = "sine"'))
     assert cli_main(["calibrate", "--problem", str(problem), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
-    assert "kind = 'sine' is not one of random, fv" in capsys.readouterr().err
-    problem.write_text(problem.read_text().replace('kind = "sine"', 'kind = "fv"').replace(str(files["ladder"]),
-                                                                                          "missing.toml"))
+    assert "key 'force_noise' does not apply to a sine test" in capsys.readouterr().err
+    problem.write_text(problem.read_text().replace('kind = "sine"', 'kind = "square"'))
+    assert cli_main(["calibrate", "--problem", str(problem), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    assert "kind = 'square' is not one of random, fv, sine" in capsys.readouterr().err
+    problem.write_text(problem.read_text().replace('kind = "square"', 'kind = "fv"').replace(str(files["ladder"]),
+                                                                                            "missing.toml"))
     assert cli_main(["calibrate", "--problem", str(problem), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
     assert "file = 'missing.toml': no such file" in capsys.readouterr().err

@@ -61,7 +61,8 @@ def calibrate_tests(tests: Sequence[CalibrationTest], parameters: Parameters | N
     covariance : {"auto", "bootstrap", "robust", "hc3", "classical"}
         Intervals over the stacked problem. ``"auto"``: the noise bootstrap when every random
         test has a ``noise_floor`` and every F–v test a ``force_noise``, else the sandwich
-        with each random test's correlated bins (``"robust"``).
+        with each random test's correlated bins (``"robust"``). Sine tests always have
+        their noise (required).
     min_effect : float
         Whole-range rms effect on a random test's log10 PSD below which a parameter is
         insensitive to that test (F–v tests: :data:`~damperlab.calibration.multitest.FV_MIN_EFFECT`
@@ -100,11 +101,10 @@ def calibrate_tests(tests: Sequence[CalibrationTest], parameters: Parameters | N
     if isinstance(bootstrap_draws, bool) or not isinstance(bootstrap_draws, (int, np.integer)) or bootstrap_draws < 20:
         raise InputError(f"bootstrap_draws must be an integer >= 20, got {bootstrap_draws!r}")
     problem = MultiProblem(tests, parameters, free, per_test, substeps=substeps, newton_tol=newton_tol)
-    noise_known = all(b.test.noise_floor > 0 if b.kind == "random" else b.test.force_noise is not None
-                      for b in problem.blocks)
+    missing = [b.name for b in problem.blocks  # tests without a noise model (a sine test always has one)
+               if (b.test.noise_floor == 0 if b.kind == "random" else b.kind == "fv" and b.test.force_noise is None)]
+    noise_known = not missing
     if covariance == "bootstrap" and not noise_known:
-        missing = [b.name for b in problem.blocks
-                   if (b.test.noise_floor == 0 if b.kind == "random" else b.test.force_noise is None)]
         raise InputError(f"covariance 'bootstrap' needs the noise of every test (noise_floor, force_noise); "
                          f"missing for {', '.join(missing)}")
     start_values = problem.start_values(start)

@@ -81,9 +81,10 @@ def analyse(problem: MultiProblem, u, jacobian, residual, extras, *, covariance:
             blocks_c.append(bin_correlation(m_t, p.n_samples - p.model.first_sample, p.welch))
             raw_draws.append(noise_bootstrap(p.model, extras[k], p.model.noise_floor, draws, seed + k)
                              if b.test.noise_floor > 0 else None)
-        else:
+        else:  # F–v and sine residuals are in units of their noise σ where it is known
             blocks_c.append(np.eye(m_t))
-            raw_draws.append(rng.standard_normal((draws, m_t)) if b.test.force_noise is not None else None)
+            known = b.kind == "sine" or b.test.force_noise is not None
+            raw_draws.append(rng.standard_normal((draws, m_t)) if known else None)
     # what the joint fit leaves of stacked noise: d − J J⁺ d (tests without a noise model contribute none)
     stacked = np.hstack([np.zeros((draws, b.rows.stop - b.rows.start)) if d is None else d * b.factor
                          for b, d in zip(problem.blocks, raw_draws)])
@@ -105,6 +106,12 @@ def analyse(problem: MultiProblem, u, jacobian, residual, extras, *, covariance:
             verdict = lack_of_fit(r_t, np.zeros((m_t, 0)), n_samples=p.n_samples - p.model.first_sample,
                                   welch=p.welch, bootstrap=null_t)
             threshold = min_effect
+        elif b.kind == "sine":
+            verdict = chi2_lack_of_fit(r_t, m_t - float(np.sum(leverage[rows])),
+                                       f"harmonics residuals in units of their noise sigma (harmonics "
+                                       f"{', '.join(map(str, b.sine.kept.tolist()))} of {b.sine.frequency:.4g} Hz)",
+                                       "the noise")
+            threshold = FV_MIN_EFFECT
         else:
             verdict = fv_lack_of_fit(r_t, b, dof=m_t - float(np.sum(leverage[rows])))
             threshold = FV_MIN_EFFECT
@@ -164,21 +171,8 @@ def fv_lack_of_fit(r_t, block, *, dof: float, alpha: float = ALPHA) -> dict:
            "max_deviation": float(np.max(np.abs(deviation))), "draws": 0}
     band = f"{outside} of {m} peak forces outside the target's tolerance band"
     if block.test.force_noise is not None:
-        dof = max(float(dof), 1.0)
-        q = float(np.sum(np.asarray(r_t) ** 2))
-        p = float(stats.chi2.sf(q, dof))
-        threshold = float(stats.chi2.isf(alpha, dof))
-        ratio = float(np.sqrt(q / dof))
-        out.update(method=f"chi-square: peak-force residuals in units of the stated force noise "
-                          f"({block.test.force_noise:g} N), {dof:.1f} degrees of freedom left by the joint fit",
-                   statistic=q, threshold=threshold, p_value=p, noise_rms=1.0, ratio=ratio)
-        if q > threshold:
-            out.update(verdict="model discrepancy", trustworthy=False,
-                       message=f"model discrepancy: peak-force residual {ratio:.3g}x the force noise "
-                               f"(p = {p:.2g}); {band}")
-        else:
-            out.update(verdict="consistent", trustworthy=True,
-                       message=f"consistent with the force noise: residual {ratio:.3g}x it (p = {p:.2g}); {band}")
+        out.update(chi2_lack_of_fit(r_t, dof, f"peak-force residuals in units of the stated force noise "
+                                              f"({block.test.force_noise:g} N)", "the force noise", band, alpha))
     else:
         out.update(method="tolerance band: no force noise stated, residuals in units of the tolerance",
                    statistic=float(np.sum(np.asarray(r_t) ** 2)), threshold=None, p_value=None, noise_rms=None,
@@ -192,4 +186,29 @@ def fv_lack_of_fit(r_t, block, *, dof: float, alpha: float = ALPHA) -> dict:
     return out
 
 
-__all__ = ["STATUSES", "analyse", "fv_lack_of_fit"]
+def chi2_lack_of_fit(r_t, dof: float, what: str, noise: str, note: str = "", alpha: float = ALPHA) -> dict:
+    """χ² lack of fit of residuals in units of their noise σ: Q = Σ r² against χ²(``dof``).
+
+    ``what`` names the residuals (for ``method``), ``noise`` the noise (for the message),
+    ``note`` is appended to the message.
+    """
+    r = np.asarray(r_t, dtype=float)
+    dof = max(float(dof), 1.0)
+    q = float(r @ r)
+    p = float(stats.chi2.sf(q, dof))
+    threshold = float(stats.chi2.isf(alpha, dof))
+    ratio = float(np.sqrt(q / dof))
+    tail = f"; {note}" if note else ""
+    out = {"alpha": float(alpha), "residual_rms": float(np.sqrt(np.mean(r ** 2))), "draws": 0,
+           "method": f"chi-square: {what}, {dof:.1f} degrees of freedom left by the joint fit",
+           "statistic": q, "threshold": threshold, "p_value": p, "noise_rms": 1.0, "ratio": ratio}
+    if q > threshold:
+        out.update(verdict="model discrepancy", trustworthy=False,
+                   message=f"model discrepancy: residual {ratio:.3g}x {noise} (p = {p:.2g}){tail}")
+    else:
+        out.update(verdict="consistent", trustworthy=True,
+                   message=f"consistent with {noise}: residual {ratio:.3g}x it (p = {p:.2g}){tail}")
+    return out
+
+
+__all__ = ["STATUSES", "analyse", "chi2_lack_of_fit", "fv_lack_of_fit"]

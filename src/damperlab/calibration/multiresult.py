@@ -73,7 +73,9 @@ class MultiCalibrationResult:
         ``cost`` (weighted, scaled), ``rms_residual`` (raw units: log10 or σ), ``pearson``}.
     overlays : dict of str → dict
         Per test the model against the data at the start and estimate: random tests
-        ``frequency`` [Hz], ``measured``, ``start``, ``estimate`` PSDs [(m/s^2)^2/Hz]; F–v
+        ``frequency`` [Hz], ``measured``, ``start``, ``estimate`` PSDs [(m/s^2)^2/Hz]; sine
+        tests ``frequency`` [Hz], ``harmonic`` numbers, and ``measured``, ``start``,
+        ``estimate`` each with ``amplitude`` [m/s^2] and ``phase`` [rad] per harmonic; F–v
         tests ``target`` (the target's points, rebound-positive) and ``start``, ``estimate``
         (peak forces [N] and reached velocities [m/s] per point).
     runs, histories : list, dict
@@ -120,6 +122,11 @@ class MultiCalibrationResult:
                                     "measured": b.problem.measured_psd.tolist(),
                                     "start": (10.0 ** start_log).tolist(), "estimate": (10.0 ** model_t).tolist(),
                                     "unit": "(m/s^2)^2/Hz"}
+            elif b.kind == "sine":
+                overlays[b.name] = {"kind": "sine", "frequency": b.sine.frequency, "harmonic": b.sine.kept.tolist(),
+                                    "measured": {"amplitude": np.abs(b.sine.measured).tolist(),
+                                                 "phase": np.angle(b.sine.measured).tolist()},
+                                    "start": start_extras[k], "estimate": final_extras[k], "unit": "m/s^2"}
             else:
                 overlays[b.name] = {"kind": "fv", "target": b.fv.target.to_dict(),
                                     "start": {key: np.asarray(v).tolist() for key, v in start_extras[k].items()},
@@ -133,7 +140,7 @@ class MultiCalibrationResult:
                                   "relative_difference": dict(zip(problem.paths, disagreement.tolist()))}}
         known = {}
         for b in problem.blocks:
-            recorded = b.test.truth or (b.problem.measurement.metadata.get("truth") if b.problem is not None else None)
+            recorded = b.test.truth or b.metadata.get("truth")
             if isinstance(recorded, str):
                 try:
                     recorded = json.loads(recorded)

@@ -16,6 +16,10 @@ Each :class:`CalibrationTest` contributes its own residual vector r_t:
     at the target's velocities), against the target interpolated at the velocity each point
     reached: r = (F_target(v_reached) − F_model) / σ, σ the stated force noise (1 σ, N)
     or, without one, the target's tolerance half-width at that point. Noise scale 1.
+``sine``
+    A rig test with a sine drive, replayed: the complex log ratio of measured and model
+    rod-acceleration harmonics, in units of its noise σ (:mod:`~damperlab.calibration.sinetest`;
+    the noise floor is required). Noise scale 1.
 
 The stacked residual is ε = [√w_t · r_t / s_t]_t, so the cost Σ_t w_t ‖r_t / s_t‖² gives
 every test a voice in proportion to its weight w_t and its information, not to its units.
@@ -42,9 +46,10 @@ from .free import FreeParameter, free_parameters
 from .lackoffit import log10_variance_bound, noise_bootstrap
 from .problem import CalibrationProblem
 
-KINDS = ("random", "fv")
+KINDS = ("random", "fv", "sine")
 SCALE_DRAWS = 64  # noise records that set a random test's noise scale (no model run)
-FV_MIN_EFFECT = 0.1  # whole-range rms change of F–v peak forces [in sigma] below which a parameter is insensitive [J]
+FV_MIN_EFFECT = 0.1  # whole-range rms change of F–v peak forces or sine harmonics [in sigma] below which a
+#                     parameter is insensitive to the test [J]
 
 
 @dataclass(frozen=True)
@@ -55,11 +60,12 @@ class CalibrationTest:
     ----------
     name : str
         Unique name (letters, digits, ``_-.``); per-test unknowns are ``<path>@<name>``.
-    kind : {"random", "fv"}
+    kind : {"random", "fv", "sine"}
         ``random``: a rig measurement replayed through the model, log-PSD residual;
-        ``fv``: an F–v ladder target, peak-force residual.
+        ``fv``: an F–v ladder target, peak-force residual; ``sine``: a rig measurement with a
+        sine drive, replayed, harmonics residual.
     measurement : Measurement or path-like, optional
-        The rig measurement (``random``), read by :func:`damperlab.measurement.read_measurement`.
+        The rig measurement (``random``, ``sine``), read by :func:`damperlab.measurement.read_measurement`.
     target : FVTarget or path-like, optional
         The F–v target (``fv``), read by :func:`damperlab.fv.load_target`.
     weight : float
@@ -70,14 +76,14 @@ class CalibrationTest:
     band : tuple of float
         ``random``: band of the residual [Hz].
     discard, fade_in : float
-        ``random``: start transient left out, fade-in of the replay [s].
+        ``random``, ``sine``: start transient left out, fade-in of the replay [s].
     welch : mapping, optional
         ``random``: Welch overrides.
     drive_channel : str, optional
-        ``random``: channel replayed.
+        ``random``, ``sine``: channel replayed.
     noise_floor : float
-        ``random``: accelerometer noise PSD [(m/s^2)^2/Hz]; sets the bootstrap and the
-        lack-of-fit test of this test (0: not known).
+        ``random``, ``sine``: accelerometer noise PSD [(m/s^2)^2/Hz]; sets the bootstrap and the
+        lack-of-fit test of this test (0: not known; a sine test needs it).
     force_noise : float, optional
         ``fv``: standard deviation of a measured peak force [N]; None: the residual is scaled
         by the target's tolerance, and the lack-of-fit of this test is a band check.
@@ -89,6 +95,8 @@ class CalibrationTest:
         point, 0.24 of a 10 N force noise; none with the target's own programme).
     truth : mapping, optional
         Known true values ``{path: value}`` (synthetic tests), for reports.
+    harmonics : int
+        ``sine``: harmonics of the drive frequency compared (those above the noise).
     """
 
     name: str
@@ -106,6 +114,7 @@ class CalibrationTest:
     force_noise: float | None = None
     programme: Any = None
     truth: Mapping[str, float] | None = None
+    harmonics: int = 3
 
     def __post_init__(self):
         name = str(self.name)
@@ -113,8 +122,10 @@ class CalibrationTest:
             raise InputError(f"test name {self.name!r}: use letters, digits and _ - . only")
         if self.kind not in KINDS:
             raise InputError(f"test {name}: kind {self.kind!r} is not one of {', '.join(KINDS)}")
-        if self.kind == "random" and self.measurement is None:
-            raise InputError(f"test {name}: a random test needs a measurement")
+        if self.kind in ("random", "sine") and self.measurement is None:
+            raise InputError(f"test {name}: a {self.kind} test needs a measurement")
+        if isinstance(self.harmonics, bool) or not isinstance(self.harmonics, int) or not 1 <= self.harmonics <= 50:
+            raise InputError(f"test {name}: harmonics must be an integer from 1 to 50, got {self.harmonics!r}")
         if self.kind == "fv" and self.target is None:
             raise InputError(f"test {name}: an fv test needs a target")
         weight = self.weight
@@ -226,6 +237,14 @@ class TestBlock:
     problem: CalibrationProblem | None = None  # random tests
     fv: FVModel | None = None  # fv tests
     source: str = ""
+    sine: Any = None  # sine tests (SineModel)
+    metadata: dict = field(default_factory=dict)  # of the measurement (random, sine)
+
+    @property
+    def model(self):
+        """What the stacked model runs for this test."""
+        return self.problem.model if self.problem is not None else self.fv if self.fv is not None else self.sine
+
 
     @property
     def name(self) -> str:
@@ -292,7 +311,7 @@ class MultiProblem:
             block.rows = slice(start, start + m)
             start += m
             self.blocks.append(block)
-        self.model = StackedModel(tuple(b.problem.model if b.problem is not None else b.fv for b in self.blocks),
+        self.model = StackedModel(tuple(b.model for b in self.blocks),
                                   tuple(tuple((self.unknowns[i].path, self.unknowns[i].parameter) for i in b.columns)
                                         for b in self.blocks),
                                   tuple(b.factor for b in self.blocks))
@@ -345,7 +364,19 @@ class MultiProblem:
                 scale = float(np.sqrt(log10_variance_bound(used, problem.welch)))
             source = str(measurement.metadata.get("source", "in memory"))
             return TestBlock(test, slice(0), math.sqrt(test.weight) / scale, scale, problem.measured_log_psd,
-                             list(columns), problem=problem, source=source)
+                             list(columns), problem=problem, source=source, metadata=dict(measurement.metadata))
+        if test.kind == "sine":
+            from .sinetest import sine_model
+
+            try:
+                model, measurement = sine_model(test, params, len(columns), substeps, newton_tol)
+            except InputError as exc:
+                message = str(exc)
+                raise InputError(message if message.startswith(f"test {test.name}") else
+                                 f"test {test.name}: {message}") from None
+            return TestBlock(test, slice(0), math.sqrt(test.weight), 1.0, model.data(), list(columns), sine=model,
+                             source=str(measurement.metadata.get("source", "in memory")),
+                             metadata=dict(measurement.metadata))
         from ..fv.programme import FVProgramme, load_programme
         from ..fv.target import FVTarget, load_target
 
@@ -450,6 +481,10 @@ class MultiProblem:
                      "unknowns": [self.unknowns[i].path for i in b.columns]}
             if b.problem is not None:
                 entry.update({k: v for k, v in b.problem.describe().items() if k not in ("free", "parameter_set")})
+            elif b.sine is not None:
+                entry.update(frequency=b.sine.frequency, harmonics=b.sine.kept.tolist(), samples=b.sine.samples,
+                             discard=b.test.discard, fade_in=b.test.fade_in, noise_floor=b.test.noise_floor,
+                             sample_rate=b.sine.rate)
             else:
                 entry.update(programme=b.fv.programme.to_dict(), target=b.fv.target.to_dict(),
                              force_noise=b.test.force_noise,

@@ -170,10 +170,7 @@ class CalibrationProblem:
         if not (np.isfinite(noise_floor) and noise_floor >= 0):
             raise InputError(f"noise_floor must be a non-negative PSD [(m/s^2)^2/Hz], got {noise_floor!r}")
         self._check_free_values()
-        time = measurement.time
-        s = np.clip(time / self.fade_in, 0.0, 1.0) if self.fade_in > 0 else np.ones_like(time)
-        fade = s ** 3 * (10 - 15 * s + 6 * s ** 2)
-        drive = ReplayDrive(time=time, displacement=fade * measurement[self.drive_channel])
+        drive = faded_replay(measurement, self.drive_channel, self.fade_in)
         n_model = int(round(drive.duration * self.rate))  # samples simulate() returns for this drive
         first = int(round(self.discard * self.rate))
         nperseg = int(self.welch["nperseg"])
@@ -271,6 +268,15 @@ class CalibrationProblem:
                 "newton_tol": self.model.newton_tol, "noise_floor": self.model.noise_floor,
                 "parameter_set": self.parameters.name,
                 "free": [free.describe() for free in self.free]}
+
+
+def faded_replay(measurement: Measurement, channel: str, fade_in: float) -> ReplayDrive:
+    """The measured ``channel`` as a replayed displacement [m], faded in from rest over ``fade_in`` [s]
+    by the quintic smoothstep of :class:`CalibrationProblem`."""
+    time = measurement.time
+    s = np.clip(time / fade_in, 0.0, 1.0) if fade_in > 0 else np.ones_like(time)
+    fade = s ** 3 * (10 - 15 * s + 6 * s ** 2)
+    return ReplayDrive(time=time, displacement=fade * measurement[channel])
 
 
 def _check_informative(where: str, channel: str, x: np.ndarray) -> None:

@@ -22,7 +22,7 @@
 
     [[test]]
     name = "random_1mm"
-    kind = "random"                   # random or fv
+    kind = "random"                   # random, fv or sine (a rig test with a sine drive: harmonics residual)
     file = "random_1mm.csv"           # the measurement (random) or the F-v target (fv), relative to this file
     weight = 1.0                      # optional
     band = [0.0, 500.0]               # random, optional [Hz]
@@ -30,6 +30,7 @@
     fade_in = 0.1                     # random, optional [s]
     noise_rms = 0.05                  # random, optional accelerometer noise rms [m/s^2] (or noise_floor [(m/s^2)^2/Hz])
     drive_channel = "command_displacement"   # random, optional
+    harmonics = 3                     # sine, optional: harmonics compared (those above the noise; noise required)
     force_noise = 10.0                # fv, optional 1-sigma peak-force noise [N]; else the target's tolerance
     programme = "quick"               # fv, optional preset name or programme TOML (relative to this file)
     relative_tolerance = 0.1          # fv, optional tolerance where the target file gives none [-]
@@ -55,7 +56,7 @@ TOP_KEYS = ("parameters", "method", "covariance", "level", "multistart", "seed",
             "test")
 FREE_KEYS = ("path", "lower", "upper", "transform", "per_test")
 TEST_KEYS = ("name", "kind", "file", "weight", "band", "discard", "fade_in", "noise_rms", "noise_floor",
-             "drive_channel", "force_noise", "programme", "relative_tolerance", "set")
+             "drive_channel", "force_noise", "programme", "relative_tolerance", "harmonics", "set")
 
 
 def _unknown(where: str, key: str, known) -> InputError:
@@ -193,10 +194,11 @@ def _test(where: str, index: int, item: dict, folder: Path) -> CalibrationTest:
     options: dict[str, Any] = {}
     if "weight" in item:
         options["weight"] = _number(here, "weight", item["weight"], positive=True)
-    random_only = ("band", "discard", "fade_in", "noise_rms", "noise_floor", "drive_channel")
-    fv_only = ("force_noise", "programme", "relative_tolerance")
-    for key in random_only if kind == "fv" else fv_only:
-        if key in item:
+    rig = ("discard", "fade_in", "noise_rms", "noise_floor", "drive_channel")
+    applies = {"random": ("band", *rig), "sine": ("harmonics", *rig),
+               "fv": ("force_noise", "programme", "relative_tolerance")}
+    for key in item:
+        if key not in ("name", "kind", "file", "weight", "set") and key not in applies[kind]:
             raise InputError(f"{here}: key {key!r} does not apply to a {kind} test")
     if "set" in item:
         values = item["set"]
@@ -212,7 +214,7 @@ def _test(where: str, index: int, item: dict, folder: Path) -> CalibrationTest:
                 raise InputError(f"{here}: set.{key}: {exc}") from None
         options["set"] = {str(k): _number(here, f"set.{k}", v) for k, v in values.items()}
     try:
-        if kind == "random":
+        if kind in ("random", "sine"):
             from ..measurement import read_measurement
             from ..spectra import white_noise_psd
 
@@ -234,7 +236,12 @@ def _test(where: str, index: int, item: dict, folder: Path) -> CalibrationTest:
                                                          measurement.sample_rate)
             elif "noise_floor" in item:
                 options["noise_floor"] = _number(here, "noise_floor", item["noise_floor"], nonnegative=True)
-            return CalibrationTest(item["name"], "random", measurement=measurement, **options)
+            if "harmonics" in item:
+                value = item["harmonics"]
+                if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 50:
+                    raise InputError(f"{here}: harmonics = {value!r} must be an integer from 1 to 50")
+                options["harmonics"] = value
+            return CalibrationTest(item["name"], kind, measurement=measurement, **options)
         from ..fv.target import DEFAULT_RELATIVE_TOLERANCE, load_target
 
         relative = _number(here, "relative_tolerance", item.get("relative_tolerance", DEFAULT_RELATIVE_TOLERANCE),

@@ -47,6 +47,9 @@ def register(subparsers) -> None:
     parser.add_argument("--target", metavar="FILE", action="append", default=[],
                         help="F-v target (CSV, TOML, or a saved F-v result .json/.nc) added as an F-v ladder test "
                              "(repeatable): a multi-test calibration")
+    parser.add_argument("--sine", metavar="FILE", action="append", default=[],
+                        help="rig measurement with a sine drive, added as a sine test (harmonics of the rod "
+                             "acceleration; needs --noise-rms or --noise-floor; repeatable): a multi-test calibration")
     parser.add_argument("--problem", metavar="FILE.toml",
                         help="multi-test problem file: tests, weights, per-test settings, free and per-test "
                              "parameters (keys in the README); its keys win over the options")
@@ -89,7 +92,7 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Calibrate as selected by ``args``; write results and figures; return the exit code."""
-    if args.problem or args.target or len(args.measurement) > 1:
+    if args.problem or args.target or args.sine or len(args.measurement) > 1:
         from .calibrate_multi import run_multi
 
         return run_multi(args)

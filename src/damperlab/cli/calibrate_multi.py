@@ -28,13 +28,13 @@ def _names(paths) -> list[str]:
 
 
 def tests_from_args(args: argparse.Namespace) -> list[CalibrationTest]:
-    """One random test per ``--measurement`` and one F–v test per ``--target``, with the shared options."""
+    """One random test per ``--measurement``, one sine test per ``--sine`` and one F–v test per ``--target``."""
     from .calibrate import band_from_args
     from ..fv.target import load_target
 
     if args.noise_rms is not None and args.noise_floor:
         raise InputError("give --noise-floor or --noise-rms, not both")
-    names = _names([*args.measurement, *args.target])
+    names = _names([*args.measurement, *args.sine, *args.target])
     tests = []
     for name, path in zip(names, args.measurement):
         measurement = read_measurement_from_args(args, path)
@@ -43,7 +43,13 @@ def tests_from_args(args: argparse.Namespace) -> list[CalibrationTest]:
         tests.append(CalibrationTest(name, "random", measurement=measurement, band=band_from_args(args.band),
                                      discard=args.discard, noise_floor=floor,
                                      drive_channel=replayed_channel(args, measurement)))
-    for name, path in zip(names[len(args.measurement):], args.target):
+    for name, path in zip(names[len(args.measurement):], args.sine):
+        measurement = read_measurement_from_args(args, path)
+        floor = white_noise_psd(args.noise_rms, measurement.sample_rate) if args.noise_rms is not None \
+            else args.noise_floor
+        tests.append(CalibrationTest(name, "sine", measurement=measurement, discard=args.discard, noise_floor=floor,
+                                     drive_channel=replayed_channel(args, measurement)))
+    for name, path in zip(names[len(args.measurement) + len(args.sine):], args.target):
         tests.append(CalibrationTest(name, "fv", target=load_target(path), force_noise=args.force_noise))
     return tests
 
@@ -58,8 +64,8 @@ def run_multi(args: argparse.Namespace) -> int:
     if args.problem:
         from ..calibration.problemfile import read_problem
 
-        if args.measurement or args.target:
-            raise InputError("give the tests either in --problem or with --measurement/--target, not both")
+        if args.measurement or args.target or args.sine:
+            raise InputError("give the tests either in --problem or with --measurement/--sine/--target, not both")
         problem = read_problem(args.problem)
         tests = problem["tests"]
         params = load_parameters(problem["parameters"]) if problem["parameters"] else parameters_from_args(args)

@@ -249,6 +249,32 @@ def multi_fv_figure(result, test: str):
     return fig
 
 
+def multi_sine_figure(result, test: str):
+    """One sine test of a multi-test result: rod-acceleration amplitude and phase per harmonic,
+    measured and modelled at the start and the joint estimate."""
+    overlay = result.overlays[test]
+    k = np.asarray(overlay["harmonic"])
+    fig = _figure(7.0, 5.0)
+    top, bottom = fig.subplots(2, 1, sharex=True)
+    for key, colour, marker, label in (("measured", MEASURED, "o", f"test {test}"),
+                                       ("start", START, "s", "model, a-priori start"),
+                                       ("estimate", ESTIMATE, "^", f"model, joint estimate ({result.method})")):
+        top.semilogy(k, overlay[key]["amplitude"], marker=marker, ls="--" if key == "start" else "-", color=colour,
+                     label=label)
+        bottom.plot(k, np.degrees(overlay[key]["phase"]), marker=marker, ls="--" if key == "start" else "-",
+                    color=colour)
+    top.set_ylabel("rod acceleration amplitude [m/s²]")
+    top.legend(fontsize=8)
+    top.grid(True, which="both", alpha=0.3)
+    title, colour = _verdict_title(result, test)
+    top.set_title(f"Test {test} (sine, {overlay['frequency']:.4g} Hz)\n{title}", fontsize=8, color=colour)
+    bottom.set_xlabel("harmonic of the drive frequency [-]")
+    bottom.set_ylabel("phase [°]")
+    bottom.set_xticks(k)
+    bottom.grid(True, alpha=0.3)
+    return fig
+
+
 def multi_intervals_figure(result):
     """Each unknown's joint estimate and interval relative to its bound range, the truth when known,
     and its identifiability status (jointly, or per test)."""
@@ -282,13 +308,13 @@ def multi_intervals_figure(result):
 def multi_calibration_figures(result, directory, *, dpi: int = 120) -> list[Path]:
     """Write the multi-test figures as PNG into ``directory``; return their paths.
 
-    Files: ``calibration_multi_<test>.png`` per test (PSD or F–v overlay),
+    Files: ``calibration_multi_<test>.png`` per test (PSD, F–v or harmonics overlay),
     ``calibration_multi_intervals.png``, ``calibration_multi_correlation.png``.
     """
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    figures = [(f"multi_{test}", (multi_psd_figure if result.overlays[test]["kind"] == "random"
-                                  else multi_fv_figure)(result, test)) for test in result.tests]
+    makers = {"random": multi_psd_figure, "fv": multi_fv_figure, "sine": multi_sine_figure}
+    figures = [(f"multi_{test}", makers[result.overlays[test]["kind"]](result, test)) for test in result.tests]
     figures.append(("multi_intervals", multi_intervals_figure(result)))
     figures.append(("multi_correlation", correlation_figure(_CorrelationView(result))))
     paths = []
@@ -313,4 +339,4 @@ class _CorrelationView:
 
 
 __all__ = ["calibration_figures", "correlation_figure", "multi_calibration_figures", "multi_fv_figure",
-           "multi_intervals_figure", "multi_psd_figure", "psd_figure", "time_figure", "trajectory_figure"]
+           "multi_intervals_figure", "multi_psd_figure", "multi_sine_figure", "psd_figure", "time_figure", "trajectory_figure"]

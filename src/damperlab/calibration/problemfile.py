@@ -50,7 +50,7 @@ from typing import Any
 
 from ..errors import InputError
 from .free import TRANSFORMS, FreeParameter
-from .multitest import KINDS, CalibrationTest
+from .testcase import KINDS, CalibrationTest
 
 TOP_KEYS = ("parameters", "method", "covariance", "level", "multistart", "seed", "max_iterations", "free", "start",
             "test")

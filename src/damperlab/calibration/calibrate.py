@@ -13,7 +13,7 @@ from ..errors import InputError, SimulationError
 from ..measurement import Measurement, read_measurement
 from ..parameters import Parameters
 from .evaluation import Evaluator, ModelPool, central_jacobian
-from .optimisers import METHODS, MethodRun, compare, run_method, start_points
+from .optimisers import METHODS, MethodRun, compare, run_method, run_to_stationary, start_points
 from .problem import CalibrationProblem, pearson
 from .result import CalibrationResult
 from .lackoffit import BOOTSTRAP_DRAWS, bin_correlation, lack_of_fit, noise_bootstrap
@@ -149,10 +149,11 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
         runs = compare(problem, pool, starts, **options) if method == "compare" else \
             [run_method(problem, pool, method, starts, **options)]
         best = min(runs, key=lambda run: run.cost)
+        best, jacobian, stationarity = run_to_stationary(
+            problem, pool, runs, best, lambda u: central_jacobian(problem, pool, u, uncertainty_step), **options)
         forward = best.jacobian
         if forward is None:
             forward = Evaluator(problem, pool, fd_step=fd_step).jacobian(best.u)
-        jacobian = central_jacobian(problem, pool, best.u, uncertainty_step)
         outcomes = pool.map([problem.updates(starts[0]), problem.updates(best.u)], full=True)
     close_progress()
     for label, (output, error) in zip(("start", "estimate"), outcomes):
@@ -186,6 +187,7 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
            "rms_residual": float(np.sqrt(np.mean(residual ** 2))),
            "pearson_start": pearson(problem.measured_log_psd, start_log),
            "pearson": pearson(problem.measured_log_psd, final_log),
+           "stationarity": stationarity,
            "jacobian_check": {"forward_step": fd_step, "central_step": uncertainty_step,
                               "relative_difference": dict(zip(problem.paths, disagreement.tolist()))}}
     n = problem.n_samples

@@ -21,7 +21,7 @@ from .lackoffit import BOOTSTRAP_DRAWS
 from .multicheck import analyse
 from .multiresult import MultiCalibrationResult
 from .multitest import CalibrationTest, MultiProblem
-from .optimisers import METHODS, compare, run_method, start_points
+from .optimisers import METHODS, compare, run_method, run_to_stationary, start_points
 from .uncertainty import COVARIANCES, MIN_EFFECT
 
 
@@ -116,10 +116,11 @@ def calibrate_tests(tests: Sequence[CalibrationTest], parameters: Parameters | N
         runs = compare(problem, pool, starts, **options) if method == "compare" else \
             [run_method(problem, pool, method, starts, **options)]
         best = min(runs, key=lambda run: run.cost)
+        best, jacobian, stationarity = run_to_stationary(
+            problem, pool, runs, best, lambda u: central_jacobian(problem, pool, u, uncertainty_step), **options)
         forward = best.jacobian
         if forward is None:
             forward = Evaluator(problem, pool, fd_step=fd_step).jacobian(best.u)
-        jacobian = central_jacobian(problem, pool, best.u, uncertainty_step)
         outcomes = pool.map([problem.updates(starts[0]), problem.updates(best.u)], full=True)
     close_progress()
     for label, (output, error) in zip(("start", "estimate"), outcomes):
@@ -135,7 +136,8 @@ def calibrate_tests(tests: Sequence[CalibrationTest], parameters: Parameters | N
                        min_effect=min_effect, draws=int(bootstrap_draws), seed=seed)
     return MultiCalibrationResult.build(problem, best, runs, starts[0], jacobian, forward, residual,
                                         problem.residual_of(start_out), start_extras, final_extras, analysis,
-                                        truth=truth, fd_step=fd_step, uncertainty_step=uncertainty_step)
+                                        truth=truth, fd_step=fd_step, uncertainty_step=uncertainty_step,
+                                        stationarity=stationarity)
 
 
 __all__ = ["calibrate_tests"]

@@ -30,7 +30,7 @@ from .free import FreeParameter
 from .multitest import Unknown
 from .optimisers import comparison_table
 from .problem import pearson
-from .result import finite_json
+from .result import finite_json, stationarity_line
 from .uncertainty import Uncertainty
 
 FILES = {"parameters": "calibrated.toml", "json": "calibration_multi.json"}
@@ -105,7 +105,7 @@ class MultiCalibrationResult:
 
     @classmethod
     def build(cls, problem, best, runs, u_start, jacobian, forward, residual, start_residual, start_extras,
-              final_extras, analysis, *, truth=None, fd_step=1e-4, uncertainty_step=1e-2):
+              final_extras, analysis, *, truth=None, fd_step=1e-4, uncertainty_step=1e-2, stationarity=None):
         """Assemble the result from :func:`~damperlab.calibration.multicalibrate.calibrate_tests`' pieces."""
         tests_fit, overlays = {}, {}
         data = problem.measured_log_psd
@@ -135,7 +135,7 @@ class MultiCalibrationResult:
         with np.errstate(divide="ignore", invalid="ignore"):
             disagreement = np.linalg.norm(forward - jacobian, axis=0) / np.linalg.norm(jacobian, axis=0)
         fit = {"cost_start": float(start_residual @ start_residual), "cost": float(residual @ residual),
-               "tests": tests_fit,
+               "tests": tests_fit, "stationarity": stationarity,
                "jacobian_check": {"forward_step": fd_step, "central_step": uncertainty_step,
                                   "relative_difference": dict(zip(problem.paths, disagreement.tolist()))}}
         known = {}
@@ -230,6 +230,9 @@ class MultiCalibrationResult:
         u = self.uncertainty
         lines = [f"multi-test calibration ({len(self.tests)} tests, method {self.method}): cost "
                  f"{self.fit['cost_start']:.4g} -> {self.fit['cost']:.4g}"]
+        line = stationarity_line(self.fit.get("stationarity"))
+        if line:
+            lines.append(line)
         if u.method:
             lines.append(f"  joint intervals: {u.method}")
         for i, name in enumerate(self.names):

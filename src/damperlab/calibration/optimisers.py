@@ -386,3 +386,47 @@ def comparison_table(runs) -> str:
 
 __all__ = ["METHODS", "MAX_ITERATIONS", "Evaluation", "Iteration", "MethodRun", "compare", "comparison_table",
            "run_method", "start_points"]
+
+
+STOPPED_SHORT = 0.1  # a bounded Gauss–Newton step predicting this relative cost decrease means "not at a minimum"
+RESTARTS = 2  # restarts of the method from its estimate while that holds
+
+
+def predicted_decrease(jacobian, residual, u) -> float:
+    """Relative cost decrease [-] that one Gauss–Newton step from ``u`` predicts, kept inside the unit box.
+
+    An optimiser that stopped on a tolerance (``ftol``: the last steps decreased the cost
+    little) while this is large stopped short of the minimum: its Jacobian or trust region
+    misled it (measured: ``trf`` with forward differences of 1e-4 stopped at cost 3.8 where
+    the minimum is 0.0015).
+    """
+    jacobian, residual, u = (np.asarray(a, dtype=float) for a in (jacobian, residual, u))
+    cost = float(residual @ residual)
+    if cost <= 0.0 or not np.all(np.isfinite(jacobian)):
+        return 0.0
+    step = np.linalg.lstsq(jacobian, -residual, rcond=1e-10)[0]
+    step = np.clip(u + step, 0.0, 1.0) - u
+    predicted = residual + jacobian @ step
+    return float(max(0.0, 1.0 - (predicted @ predicted) / cost))
+
+
+def run_to_stationary(problem, pool, runs, best: MethodRun, central, *, restarts: int = RESTARTS, **options):
+    """Restart ``best``'s method from its estimate while a Gauss–Newton step still predicts a decrease.
+
+    ``central(u)`` gives the central-difference Jacobian at ``u`` (the one of the intervals).
+    Returns the final run, its central Jacobian, and ``{"predicted_decrease", "restarts"}``;
+    ``runs`` (the list holding ``best``) gets the restarted run in its place.
+    """
+    jacobian = central(best.u)
+    decrease = predicted_decrease(jacobian, Evaluator(problem, pool).residual(best.u), best.u)
+    done = 0
+    while decrease > STOPPED_SHORT and done < restarts:
+        again = run_method(problem, pool, best.method, best.u[None, :], **options)
+        done += 1
+        if not again.cost < best.cost:
+            break
+        runs[runs.index(best)] = again
+        best = again
+        jacobian = central(best.u)
+        decrease = predicted_decrease(jacobian, Evaluator(problem, pool).residual(best.u), best.u)
+    return best, jacobian, {"predicted_decrease": decrease, "restarts": done, "limit": STOPPED_SHORT}

@@ -124,6 +124,12 @@ class CalibrationResult:
         return None if not self.lack_of_fit else self.lack_of_fit.get("trustworthy")
 
     @property
+    def stopped_short(self) -> bool:
+        """True when a Gauss–Newton step from the estimate still predicts a clearly lower cost (not a minimum)."""
+        st = self.fit.get("stationarity") or {}
+        return bool(st) and st["predicted_decrease"] > st["limit"]
+
+    @property
     def at_bound(self) -> dict[str, str | None]:
         """{path: "lower", "upper" or None}: estimates sitting at a bound."""
         sides = self.uncertainty.at_bound or (None,) * len(self.paths)
@@ -138,6 +144,9 @@ class CalibrationResult:
         if self.lack_of_fit:
             prefix = "WARNING: " if self.lack_of_fit.get("trustworthy") is False else ""
             lines.append(f"  lack of fit: {prefix}{self.lack_of_fit['message']}")
+        line = stationarity_line(self.fit.get("stationarity"))
+        if line:
+            lines.append(line)
         if u.method:
             lines.append(f"  intervals: {u.method}")
         for i, f in enumerate(self.free):
@@ -255,3 +264,17 @@ def finite_json(value):
 
 
 __all__ = ["FILES", "CalibrationResult", "finite_json"]
+
+
+def stationarity_line(st) -> str:
+    """Summary line of the optimiser's stationarity check (empty when it stopped at a minimum at once)."""
+    if not st:
+        return ""
+    if st["predicted_decrease"] > st["limit"]:
+        return (f"  optimiser: WARNING: stopped short of a minimum: a Gauss-Newton step from the estimate predicts "
+                f"{100 * st['predicted_decrease']:.0f} % lower cost (after {st['restarts']} restart(s)); "
+                "the estimate and its interval are not a fit")
+    if st["restarts"]:
+        return (f"  optimiser: restarted {st['restarts']} time(s) from its estimate (it had stopped where a "
+                f"Gauss-Newton step predicted a lower cost); now within {100 * st['limit']:.0f} % of a minimum")
+    return ""

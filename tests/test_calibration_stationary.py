@@ -1,0 +1,46 @@
+"""An optimiser that stops on a tolerance short of the minimum is restarted, or says so."""
+
+import numpy as np
+import pytest
+
+import damperlab as dl
+from damperlab.calibration import optimisers
+from damperlab.calibration.result import stationarity_line
+
+
+def test_predicted_decrease_of_a_linear_problem_by_hand():
+    J = np.array([[1.0, 0.0], [0.0, 2.0], [0.0, 0.0]])
+    r = np.array([0.1, 0.2, 0.1])  # the step (-0.1, -0.1) removes all but the last component
+    assert optimisers.predicted_decrease(J, r, np.array([0.5, 0.5])) == pytest.approx(1 - 0.01 / 0.06)
+    # the unit box stops the step: from u = 0.05 only 0.05 of the first coordinate can be taken
+    assert optimisers.predicted_decrease(J, r, np.array([0.05, 0.5])) == pytest.approx(1 - (0.05 ** 2 + 0.01) / 0.06)
+    assert optimisers.predicted_decrease(J, np.zeros(3), np.array([0.5, 0.5])) == 0.0
+
+
+def test_summary_line_warns_when_still_short_and_notes_restarts():
+    assert "WARNING: stopped short" in stationarity_line({"predicted_decrease": 0.5, "restarts": 2, "limit": 0.1})
+    assert "restarted 1 time" in stationarity_line({"predicted_decrease": 0.01, "restarts": 1, "limit": 0.1})
+    assert stationarity_line({"predicted_decrease": 0.01, "restarts": 0, "limit": 0.1}) == ""
+
+
+@pytest.fixture(scope="module")
+def short_record():
+    p = dl.replace(dl.default_parameters(), {"test.duration": 2.0})
+    truth = dl.replace(p, {"rig.servo_valve.discharge_coefficient": 0.35})
+    return p, dl.synthesize(truth, noise=0.01, seed=1)
+
+
+def test_trf_stopping_short_is_restarted_to_the_truth(short_record, monkeypatch):
+    """Found by the diagnosis work: trf from 0.45 stopped on ftol at 0.410 (cost 3.84; minimum 0.0015),
+    with an interval [0.397, 0.424] excluding the truth 0.35 and no warning."""
+    p, m = short_record
+    free = ["rig.servo_valve.discharge_coefficient:0.25:0.65"]
+    start = {"rig.servo_valve.discharge_coefficient": 0.45}
+    monkeypatch.setattr(optimisers.run_to_stationary, "__kwdefaults__", {"restarts": 0})  # the old run, now stated
+    old = dl.calibrate(m, p, free=free, method="trf", start=start)
+    assert old.stopped_short and "WARNING: stopped short" in old.summary()
+    monkeypatch.undo()
+    r = dl.calibrate(m, p, free=free, method="trf", start=start)
+    assert not r.stopped_short and r.fit["stationarity"]["restarts"] >= 1
+    assert r.uncertainty.lower[0] <= 0.35 <= r.uncertainty.upper[0]
+    assert r.fit["cost"] < 0.01

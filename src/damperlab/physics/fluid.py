@@ -162,17 +162,17 @@ def solve_volume_pressure(volume, oil_term, gas_term, p0, bulk_modulus):
         return p0 - bulk_modulus * _log(ratio)
     inv_k = 1.0 / bulk_modulus
     p_oil = p0 - bulk_modulus * _log(ratio) if ratio > 0.0 else -1.0
-    tangent = gas_term * bulk_modulus / volume  # g·K/V [Pa^2]: δ of the tangent start solves δ² + p_oil·δ = this
+    tangent = gas_term * bulk_modulus  # g·K [Pa^2·V]: δ of the tangent start solves δ² + p_oil·δ = g·K/V
     if p_oil * volume > gas_term:  # p_oil above the gas-alone pressure gas_term/volume
         # oil-dominated: Newton in p from the lower bound p_oil, where the oil term equals the
         # volume, so that there oil_term·exp(−(p − p0)/K) = volume·exp(−(p − p_oil)/K);
         # each step h/h' is written with a single division
-        if tangent > TANGENT_START * p_oil * p_oil:  # aerated: the gas term matters
-            return _near_oil(p_oil, tangent, volume, gas_term, inv_k)
+        if tangent > TANGENT_START * p_oil * p_oil * volume:  # aerated: the gas term matters
+            return _near_oil(p_oil, tangent / volume, volume, gas_term, inv_k)
         p = p_oil + gas_term * p_oil / (volume * p_oil * p_oil * inv_k + gas_term)
         return _newton_from_below(p, p_oil, volume, gas_term, inv_k)
-    if ratio > 0.0 and _shift(p_oil, tangent) < TANGENT_SPAN * bulk_modulus:  # gas-dominated beside oil near p_oil
-        return _near_oil(p_oil, tangent, volume, gas_term, inv_k)
+    if ratio > 0.0 and _shift(p_oil, tangent / volume) < TANGENT_SPAN * bulk_modulus:  # gas-dominated, oil near p_oil
+        return _near_oil(p_oil, tangent / volume, volume, gas_term, inv_k)
     # gas-dominated: Newton in u = 1/p, where the left side is concave and increasing, so it
     # converges from either side (monotonically after the first step); written in p, one
     # division per step. It starts from the gas filling what the oil leaves at p_ref, the

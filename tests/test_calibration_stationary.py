@@ -44,3 +44,16 @@ def test_trf_stopping_short_is_restarted_to_the_truth(short_record, monkeypatch)
     assert not r.stopped_short and r.fit["stationarity"]["restarts"] >= 1
     assert r.uncertainty.lower[0] <= 0.35 <= r.uncertainty.upper[0]
     assert r.fit["cost"] < 0.01
+
+
+def test_lm_moves_from_the_centre_of_its_bounds(short_record):
+    """Found by the diagnosis work: every parameter at the centre of its bounds (z0 = 0) and MINPACK
+    kept the start (cost 9.03; the minimum is 0.054)."""
+    p, _ = short_record
+    truth = dl.replace(p, {"rig.servo_valve.discharge_coefficient": 0.45, "rig.servo_valve.damping_ratio": 1.2})
+    m = dl.synthesize(truth, noise=0.01, seed=1)
+    free = ["rig.servo_valve.discharge_coefficient:0.35271:0.75271", "rig.servo_valve.damping_ratio:0.6881:2.6881"]
+    r = dl.calibrate(m, p, free=free, method="lm")
+    assert r.fit["cost"] < 0.1 * r.fit["cost_start"]
+    assert not r.stopped_short
+    assert r.estimate[0] == pytest.approx(0.45, abs=0.03) and r.estimate[1] == pytest.approx(1.2, abs=0.15)

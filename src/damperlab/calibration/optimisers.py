@@ -152,6 +152,10 @@ def _lm(evaluator: Evaluator, u0, *, max_iterations, xtol, ftol, gtol):
     """MINPACK Levenberg–Marquardt on z, u = (1 + sin z)/2 (see the module notes)."""
     record = _Recorder(evaluator)
     z0 = np.arcsin(2.0 * np.clip(np.asarray(u0, dtype=float), 1e-6, 1.0 - 1e-6) - 1.0)  # off the bound: du/dz ≠ 0
+    # MINPACK sizes its first trust region from |D·z0|, which is 0 when every parameter starts at the
+    # centre of its bounds: there it stopped without moving (measured: cost 9.03 kept, the minimum 0.054).
+    # One period further on is the same point with a trust region sized like any other start.
+    z0 = z0 + 2.0 * np.pi
 
     def to_u(z):
         return np.clip(0.5 * (1.0 + np.sin(z)), 0.0, 1.0)

@@ -31,6 +31,8 @@ def _steps(out):
     truth = {"damper.topmount.damping": 20.0, "rig.servo_valve.discharge_coefficient": 0.45,
              "rig.servo_valve.damping_ratio": 1.2, "rig.actuator.leakage_area": 1e-11}
     measurement = out / "calibration" / "synthetic_measurement.nc"
+    disc, golden, part = out / "valves" / "parameters.toml", out / "diagnosis" / "golden.nc", out / "diagnosis" / "part.nc"
+    bleed, gas = _disc_values()
     return [
         ("virtual rig: a synthetic measurement at hidden 'true' Table 3 values, with sensor noise",
          ["synthesize", "--out", str(measurement), "--noise-rms", "0.01", "--seed", "1",
@@ -44,6 +46,17 @@ def _steps(out):
          ["sensitivity", "--out", str(out / "sensitivity")]),
         ("valves: the paper's tables and the nearest physical disc valve (bleed + shim stack) to each",
          ["valves", "--to-disc", "--out", str(out / "valves")]),
+        ("production-part diagnosis, golden part: a 3 s random test of the disc-valve damper (virtual rig)",
+         ["synthesize", "--params", str(disc), "--set", "test.duration=3", "--noise-rms", "0.01", "--seed", "1",
+          "--out", str(golden)]),
+        ("production-part diagnosis, a part with the base compression bleed 20 % smaller and the gas charge "
+         "15 % lower (hidden from the diagnosis)",
+         ["synthesize", "--params", str(disc), "--set", "test.duration=3", "--noise-rms", "0.01", "--seed", "2",
+          "--truth", f"damper.valves.base_compression.bleed_area={0.8 * bleed!r}",
+          "--truth", f"damper.geometry.gas_pressure={0.85 * gas!r}", "--out", str(part)]),
+        ("production-part diagnosis: which physical parameters of the part moved from the golden part's",
+         ["diagnose", "--params", str(disc), "--golden", str(golden), "--part", str(part), "--noise-rms", "0.01",
+          "--out", str(out / "diagnosis")]),
         ("F-v characterisation on the virtual tester (0.05-1.0 m/s)", ["fv", "--out", str(out / "fv")]),
         ("warm-up: the paper's test before and after 10 minutes at 0.25 m/s, thermal and gas physics on "
          "(temperature, free gas, PSD before/after; docs/model.md, the paper's aeration finding)",
@@ -51,6 +64,14 @@ def _steps(out):
         ("design optimisation: 50-500 Hz band rms over topmount stiffness and three valves, F-v within ±10 %",
          ["optimize", "--population", "3", "--iterations", "3", "--out", str(out / "optimize")]),
     ]
+
+
+def _disc_values() -> tuple[float, float]:
+    """The base compression bleed area [m^2] and gas charge [Pa] of the demo's disc-valve set."""
+    from ..valves import physical_valves
+
+    params, _ = physical_valves(default_parameters())
+    return params.damper.valves.base_compression.bleed_area, params.damper.geometry.gas_pressure
 
 
 def _passed_on(argv: list[str], args) -> list[str]:

@@ -17,7 +17,7 @@ def register(sub) -> None:
     parser.add_argument("--to-disc", action="store_true",
                         help="replace each table of the four main valves by its nearest DiscValve (bleed + shim "
                              "stack) and write the new parameter set to OUT/parameters.toml")
-    add_output_options(parser, "valves-output", progress=False)
+    add_output_options(parser, "valves-output")  # --no-progress accepted (nothing long to show)
     parser.set_defaults(func=run)
 
 

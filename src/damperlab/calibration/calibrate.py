@@ -8,12 +8,11 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .._progress import calibration_progress
 from ..errors import InputError, SimulationError
 from ..measurement import Measurement, read_measurement
 from ..parameters import Parameters
-from .evaluation import Evaluator, ModelPool, central_jacobian
-from .optimisers import METHODS, MethodRun, compare, run_method, run_to_stationary, start_points
+from .optimisers import METHODS, MethodRun, start_points
+from .solve import solve
 from .problem import CalibrationProblem, pearson
 from .result import CalibrationResult
 from .lackoffit import BOOTSTRAP_DRAWS, bin_correlation, lack_of_fit, noise_bootstrap
@@ -142,24 +141,10 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
                                  noise_floor=noise_floor)
     start_values = problem.start_values(start)
     starts = start_points(problem, start_values, multistart, seed)
-    progress, close_progress = calibration_progress(progress)
-    options = dict(max_iterations=max_iterations, xtol=xtol, ftol=ftol, gtol=gtol, fd_step=fd_step,
-                   progress=progress)
-    with ModelPool(problem, workers) as pool:
-        runs = compare(problem, pool, starts, **options) if method == "compare" else \
-            [run_method(problem, pool, method, starts, **options)]
-        best = min(runs, key=lambda run: run.cost)
-        best, jacobian, stationarity = run_to_stationary(
-            problem, pool, runs, best, lambda u: central_jacobian(problem, pool, u, uncertainty_step), **options)
-        forward = best.jacobian
-        if forward is None:
-            forward = Evaluator(problem, pool, fd_step=fd_step).jacobian(best.u)
-        outcomes = pool.map([problem.updates(starts[0]), problem.updates(best.u)], full=True)
-    close_progress()
-    for label, (output, error) in zip(("start", "estimate"), outcomes):
-        if output is None:
-            raise SimulationError(f"model run at the {label} failed: {error}")
-    (start_log, start_signal), (final_log, final_signal) = (outcome[0] for outcome in outcomes)
+    sol = solve(problem, starts, method, workers=workers, uncertainty_step=uncertainty_step, fd_step=fd_step,
+                progress=progress, max_iterations=max_iterations, xtol=xtol, ftol=ftol, gtol=gtol)
+    runs, best, jacobian, forward, stationarity = sol.runs, sol.best, sol.jacobian, sol.forward, sol.stationarity
+    (start_log, start_signal), (final_log, final_signal) = sol.start_output, sol.final_output
     residual = problem.residual_of(final_log)
     if not (np.all(np.isfinite(residual)) and np.all(np.isfinite(jacobian))):
         raise SimulationError("the model gives a non-finite spectrum at the estimate; no uncertainty can be computed")

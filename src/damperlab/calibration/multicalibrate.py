@@ -13,15 +13,14 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from .._progress import calibration_progress
 from ..errors import InputError, SimulationError
 from ..parameters import Parameters
-from .evaluation import Evaluator, ModelPool, central_jacobian
 from .lackoffit import BOOTSTRAP_DRAWS
 from .multicheck import analyse
 from .multiresult import MultiCalibrationResult
 from .multitest import CalibrationTest, MultiProblem
-from .optimisers import METHODS, compare, run_method, run_to_stationary, start_points
+from .optimisers import METHODS, start_points
+from .solve import solve
 from .uncertainty import COVARIANCES, MIN_EFFECT
 
 
@@ -109,24 +108,10 @@ def calibrate_tests(tests: Sequence[CalibrationTest], parameters: Parameters | N
                          f"missing for {', '.join(missing)}")
     start_values = problem.start_values(start)
     starts = start_points(problem, start_values, multistart, seed)
-    progress, close_progress = calibration_progress(progress)
-    options = dict(max_iterations=max_iterations, xtol=xtol, ftol=ftol, gtol=gtol, fd_step=fd_step,
-                   progress=progress)
-    with ModelPool(problem, workers) as pool:
-        runs = compare(problem, pool, starts, **options) if method == "compare" else \
-            [run_method(problem, pool, method, starts, **options)]
-        best = min(runs, key=lambda run: run.cost)
-        best, jacobian, stationarity = run_to_stationary(
-            problem, pool, runs, best, lambda u: central_jacobian(problem, pool, u, uncertainty_step), **options)
-        forward = best.jacobian
-        if forward is None:
-            forward = Evaluator(problem, pool, fd_step=fd_step).jacobian(best.u)
-        outcomes = pool.map([problem.updates(starts[0]), problem.updates(best.u)], full=True)
-    close_progress()
-    for label, (output, error) in zip(("start", "estimate"), outcomes):
-        if output is None:
-            raise SimulationError(f"model run at the {label} failed: {error}")
-    (start_out, start_extras), (final_out, final_extras) = (outcome[0] for outcome in outcomes)
+    sol = solve(problem, starts, method, workers=workers, uncertainty_step=uncertainty_step, fd_step=fd_step,
+                progress=progress, max_iterations=max_iterations, xtol=xtol, ftol=ftol, gtol=gtol)
+    runs, best, jacobian, forward, stationarity = sol.runs, sol.best, sol.jacobian, sol.forward, sol.stationarity
+    (start_out, start_extras), (final_out, final_extras) = sol.start_output, sol.final_output
     residual = problem.residual_of(final_out)
     if not (np.all(np.isfinite(residual)) and np.all(np.isfinite(jacobian))):
         raise SimulationError("the model gives a non-finite output at the estimate; no uncertainty can be computed")

@@ -172,6 +172,21 @@ def check_text(path: str, value: Any, max_length: int) -> str:
     return value
 
 
+def check_array_field(section: Any, name: str, limit: int, what: str) -> tuple[float, ...]:
+    """Validate (and store as a tuple of floats) the array field ``name`` of a frozen section."""
+    f = next(f for f in fields(section) if f.name == name)
+    unit = f.metadata["unit_array"]
+    values = getattr(section, name)
+    if isinstance(values, (str, bytes, Mapping)) or not hasattr(values, "__len__"):
+        raise ParameterError(f"{name}: expected a list of numbers [{unit}], got {values!r:.60}")
+    if len(values) > limit:
+        raise ParameterError(f"{name}: {len(values)} {what}, at most {limit} allowed")
+    rng = plausible_range(type(section), name)
+    values = tuple(check_number(f"{name}[{i}]", v, unit, rng) for i, v in enumerate(values))
+    object.__setattr__(section, name, values)
+    return values
+
+
 class Section:
     """Mixin of the frozen parameter dataclasses: validation of every numeric field."""
 
@@ -207,15 +222,7 @@ class ValveTable(Section):
     def __post_init__(self) -> None:
         super().__post_init__()
         for name in ("delta_p", "flow"):
-            values = getattr(self, name)
-            unit = "Pa" if name == "delta_p" else "m^3/s"
-            if isinstance(values, (str, bytes, Mapping)) or not hasattr(values, "__len__"):
-                raise ParameterError(f"{name}: expected a list of numbers [{unit}], got {values!r:.60}")
-            if len(values) > MAX_VALVE_POINTS:
-                raise ParameterError(f"{name}: {len(values)} points, at most {MAX_VALVE_POINTS} allowed")
-            rng = plausible_range(ValveTable, name)
-            values = tuple(check_number(f"{name}[{i}]", v, unit, rng) for i, v in enumerate(values))
-            object.__setattr__(self, name, values)
+            check_array_field(self, name, MAX_VALVE_POINTS, "points")
         dp, q = self.delta_p, self.flow
         if len(dp) != len(q):
             raise ParameterError(f"delta_p has {len(dp)} points but flow has {len(q)}")
@@ -293,17 +300,7 @@ class DiscValve(Section):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        shims = []
-        for name in ("shim_diameters", "shim_thicknesses"):
-            values = getattr(self, name)
-            if isinstance(values, (str, bytes, Mapping)) or not hasattr(values, "__len__"):
-                raise ParameterError(f"{name}: expected a list of numbers [m], got {values!r:.60}")
-            if len(values) > 100:
-                raise ParameterError(f"{name}: {len(values)} shims, at most 100 allowed")
-            rng = plausible_range(DiscValve, name)
-            values = tuple(check_number(f"{name}[{i}]", v, "m", rng) for i, v in enumerate(values))
-            object.__setattr__(self, name, values)
-            shims.append(values)
+        shims = [check_array_field(self, name, 100, "shims") for name in ("shim_diameters", "shim_thicknesses")]
         if len(shims[0]) != len(shims[1]):
             raise ParameterError(f"shim_diameters has {len(shims[0])} shims but shim_thicknesses has {len(shims[1])}")
         if not self.clamp_radius < self.seat_radius:

@@ -1,0 +1,54 @@
+"""The optimisation step shared by one-test and multi-test calibration.
+
+From the starts: the chosen method (or all four), the best run restarted while it stopped
+short (:func:`~damperlab.calibration.optimisers.run_to_stationary`), the forward Jacobian it
+is checked against, the central Jacobian of the intervals, and full model outputs at the
+first start and at the estimate — all on one pool of worker processes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .._progress import calibration_progress
+from ..errors import SimulationError
+from .evaluation import Evaluator, ModelPool, central_jacobian
+from .optimisers import MethodRun, compare, run_method, run_to_stationary
+
+
+@dataclass
+class Solution:
+    """What :func:`solve` found: every run, the best, its Jacobians and the outputs at start and estimate."""
+
+    runs: list[MethodRun]
+    best: MethodRun
+    jacobian: np.ndarray  # central differences at the estimate (the intervals')
+    forward: np.ndarray  # the optimiser's forward differences at the estimate
+    stationarity: dict
+    start_output: Any
+    final_output: Any
+
+
+def solve(problem, starts, method: str, *, workers, uncertainty_step: float, fd_step: float, progress=None,
+          **tolerances) -> Solution:
+    """Run ``method`` (or ``"compare"``: all) from ``starts`` and gather what the intervals need."""
+    progress, close_progress = calibration_progress(progress)
+    options = dict(fd_step=fd_step, progress=progress, **tolerances)
+    with ModelPool(problem, workers) as pool:
+        runs = compare(problem, pool, starts, **options) if method == "compare" else \
+            [run_method(problem, pool, method, starts, **options)]
+        best = min(runs, key=lambda run: run.cost)
+        best, jacobian, stationarity = run_to_stationary(
+            problem, pool, runs, best, lambda u: central_jacobian(problem, pool, u, uncertainty_step), **options)
+        forward = best.jacobian
+        if forward is None:
+            forward = Evaluator(problem, pool, fd_step=fd_step).jacobian(best.u)
+        outcomes = pool.map([problem.updates(starts[0]), problem.updates(best.u)], full=True)
+    close_progress()
+    for label, (output, error) in zip(("start", "estimate"), outcomes):
+        if output is None:
+            raise SimulationError(f"model run at the {label} failed: {error}")
+    return Solution(runs, best, jacobian, forward, stationarity, outcomes[0][0], outcomes[1][0])

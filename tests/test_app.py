@@ -265,3 +265,22 @@ def test_damperlab_app_command_prints_its_address_and_serves(tmp_path):
     while any(Path(f"/proc/{c}").exists() for c in children) and time.time() < deadline:
         time.sleep(0.1)
     assert not any(Path(f"/proc/{c}").exists() for c in children), "a worker outlived the server"
+
+
+def test_disc_valves_get_their_physical_controls_and_a_view():
+    from damperlab.app.engine import Evaluator
+    from damperlab.valves import physical_valves
+
+    p, _ = physical_valves(dl.default_parameters())
+    rows = {c["path"]: c for c in ctl.describe(p)}
+    for field in ctl.DISC_FIELDS:
+        path = f"damper.valves.base_compression.{field}"
+        assert path in rows and rows[path]["value"] == dl.flatten(p)[path] and rows[path]["paper"] is None
+    ev = Evaluator(p, parallel=False)
+    try:
+        moved = dl.replace(p, {"damper.valves.base_compression.bleed_area":
+                               0.8 * p.damper.valves.base_compression.bleed_area})
+        view = ev.view(moved)
+        assert view["bands"] and any(abs(b["rms"] - b["baseline_rms"]) > 0 for b in view["bands"])
+    finally:
+        ev.close()

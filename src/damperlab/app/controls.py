@@ -61,6 +61,10 @@ PARAMETRIC_FIELDS = {  # physical parameters of a parametric (bleed + disc) valv
     "bleed_area": ("mm^2", 1e-6), "discharge_coefficient": ("-", 1.0), "crack_pressure": ("bar", 1e5),
     "disc_area_gradient": ("mm^2/bar", 1e-11), "max_disc_area": ("mm^2", 1e-6)}
 
+DISC_FIELDS = {  # what an engineer changes on a disc valve (bleed + shim stack): unit shown, factor
+    "bleed_area": ("mm^2", 1e-6), "preload_deflection": ("mm", 1e-3), "port_area": ("mm^2", 1e-6),
+    "max_lift": ("mm", 1e-3)}
+
 FIXED_CONTROLS = (
     Control("damper.topmount.stiffness", "Topmount stiffness", "Topmount", display_unit="kN/m", display_factor=1e3,
             tolerance=0.10),
@@ -82,15 +86,16 @@ FIXED_CONTROLS = (
 
 def controls_for(params: Parameters) -> list[Control]:
     """The controls for ``params``: the fixed ones plus every valve's flow scale (and the
-    physical parameters of parametric valves)."""
+    physical parameters of parametric and disc valves)."""
     valve_controls = []
     for name, label in VALVE_LABELS.items():
         valve = getattr(params.damper.valves, name)
         path = f"damper.valves.{name}"
         valve_controls.append(Control(f"{path}.flow_scale", f"{label}: flow scale", "Valves", (0.5, 1.5),
                                       tolerance=0.05))
-        if valve.kind == "parametric":
-            for field, (unit, factor) in PARAMETRIC_FIELDS.items():
+        physical = {"parametric": PARAMETRIC_FIELDS, "disc": DISC_FIELDS}.get(valve.kind, {})
+        for field, (unit, factor) in physical.items():
+            if getattr(valve, field) > 0.0:  # a relative control over zero (no preload) moves nothing
                 valve_controls.append(Control(f"{path}.{field}", f"{label}: {field.replace('_', ' ')}", "Valves",
                                               (0.5, 1.5), unit, factor, tolerance=0.05))
     flat = flatten(params)

@@ -241,3 +241,20 @@ def test_report_has_a_valves_section(tmp_path):
     html = build_report([tmp_path], tmp_path / "report.html").read_text()
     assert "Valves: characteristics and physical disc valves" in html
     assert "nearest disc valve to the base_compression table misses a point by 16 %" in html
+
+
+def test_disc_valve_fields_are_study_factors():
+    """A one-at-a-time study over a shim stack's preload and a bleed, as over any parameter."""
+    from damperlab.executor import Executor
+    from damperlab.sensitivity.definition import study_from_dict
+    from damperlab.sensitivity.oat import run_oat_study
+
+    p, _ = valves.physical_valves(dl.default_parameters())
+    p = dl.replace(p, {"test.duration": 1.0, "test.settle_time": 0.2})
+    study = study_from_dict({"name": "disc", "ranges": {"high": [0.7, 1.3]}, "factors": [
+        {"name": "base_bleed", "path": "damper.valves.base_compression.bleed_area"},
+        {"name": "rebound_preload", "path": "damper.valves.piston_rebound.preload_deflection"}]})
+    with Executor("serial") as ex:
+        result = run_oat_study(study, p, executor=ex, progress=False)
+    weights = np.asarray(result.dataset["weight"])
+    assert weights.shape[1] == 2 and np.all(np.isfinite(weights)) and np.all(np.abs(weights).max(axis=-1) > 0)

@@ -226,3 +226,16 @@ def test_figures_with_measured_fv_ladders(moved, tmp_path):
     assert len(ax.containers) == 2  # the golden ladder's rebound and compression points with error bars
     names = [p.name for p in diagnosis_figures(result, tmp_path)]
     assert names == ["diagnosis_changes.png", "diagnosis_psd.png", "diagnosis_fv.png"]
+
+
+def test_cli_noise_rms_refuses_tests_at_different_rates(files, capsys, tmp_path):
+    """One white-noise rms is another PSD level at another rate: refused, not silently wrong."""
+    lines = (files / "moved.csv").read_text().splitlines()
+    head = [line for line in lines if line.startswith("#")]
+    rows = [line for line in lines if not line.startswith("#")]
+    slow = tmp_path / "moved_1kHz.csv"
+    slow.write_text("\n".join(head + rows[:1] + rows[1::2]) + "\n")  # every other sample: 1000 Hz
+    code = main(["diagnose", "--golden", str(files / "golden.csv"), "--part", str(slow), "--noise-rms", "0.01",
+                 "--no-progress", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "different sample rates" in err and "1000 Hz" in err and len(err.splitlines()) == 1, err

@@ -95,6 +95,11 @@ def run(args: argparse.Namespace) -> int:
     if args.noise_rms is not None:
         if args.noise_floor:
             raise InputError("give --noise-floor or --noise-rms, not both")
+        rates = {float(m.sample_rate) for m in random}
+        if len(rates) > 1:  # one white-noise rms is a different PSD level at each rate
+            listed = ", ".join(f"{path}: {m.sample_rate:g} Hz" for path, m in zip(args.golden + args.part, random))
+            raise InputError(f"--noise-rms {args.noise_rms:g}: the random tests have different sample rates "
+                             f"({listed}); give --noise-floor [(m/s^2)^2/Hz] or tests at one rate")
         noise_floor = white_noise_psd(args.noise_rms, random[0].sample_rate) if random else 0.0
     golden += [load_target(path, relative_tolerance=args.tolerance) for path in args.golden_fv]
     part += [load_target(path, relative_tolerance=args.tolerance) for path in args.part_fv]

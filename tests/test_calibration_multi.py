@@ -214,7 +214,8 @@ def files(tmp_path_factory, truth):
 def test_cli_two_measurements_and_a_target(files, tmp_path, capsys):
     out = tmp_path / "cli"
     code = cli_main(["calibrate", "--measurement", str(files["small"]), "--measurement", str(files["large"]),
-                     "--target", str(files["ladder"]), "--force-noise", str(FORCE_NOISE), "--params",
+                     "--target", str(files["ladder"]), "--force-noise", str(FORCE_NOISE), "--fv-programme", "quick",
+                     "--params",
                      str(files["params"]), "--free", f"{SCALE}:0.5:2", "--noise-rms", "0.05", "--max-iterations", "4",
                      "--out", str(out), "--no-progress", "--no-figures"])
     assert code == 0, capsys.readouterr().err
@@ -223,6 +224,13 @@ def test_cli_two_measurements_and_a_target(files, tmp_path, capsys):
     assert [t["kind"] for t in data["problem"]["tests"]] == ["random", "random", "fv"]
     assert data["values"][SCALE] == pytest.approx(1.3, abs=0.03)
     assert "multi-test calibration (3 tests" in capsys.readouterr().out
+
+
+def test_cli_unknown_fv_programme_is_one_line(files, tmp_path, capsys):
+    code = cli_main(["calibrate", "--measurement", str(files["small"]), "--target", str(files["ladder"]),
+                     "--fv-programme", "no_such_ladder", "--out", str(tmp_path / "o"), "--no-progress"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "no_such_ladder" in err and len(err.splitlines()) == 1, err
 
 
 def write_problem(folder, files, extra_test="", extra_top="", per_test="false"):

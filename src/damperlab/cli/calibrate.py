@@ -55,6 +55,10 @@ def register(subparsers) -> None:
                              "parameters (keys in the README); its keys win over the options")
     parser.add_argument("--per-test", metavar="PATH", action="append", default=[],
                         help="free parameter with one unknown per test, named PATH@TEST (multi-test; repeatable)")
+    parser.add_argument("--fv-programme", metavar="NAME|FILE",
+                        help="F-v programme the --target ladders were measured with (preset name or TOML file; "
+                             "default: the quick preset at the target's velocities and strokes, which commands "
+                             "the velocities the target reached)")
     parser.add_argument("--force-noise", type=float, metavar="N",
                         help="1-sigma noise of the --target peak forces [N] (default: residuals scaled by the "
                              "target's tolerance)")

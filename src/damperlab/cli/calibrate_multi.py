@@ -30,6 +30,7 @@ def _names(paths) -> list[str]:
 def tests_from_args(args: argparse.Namespace) -> list[CalibrationTest]:
     """One random test per ``--measurement``, one sine test per ``--sine`` and one F–v test per ``--target``."""
     from .calibrate import band_from_args
+    from ..fv.programme import load_programme
     from ..fv.target import load_target
 
     if args.noise_rms is not None and args.noise_floor:
@@ -50,7 +51,8 @@ def tests_from_args(args: argparse.Namespace) -> list[CalibrationTest]:
         tests.append(CalibrationTest(name, "sine", measurement=measurement, discard=args.discard, noise_floor=floor,
                                      drive_channel=replayed_channel(args, measurement)))
     for name, path in zip(names[len(args.measurement) + len(args.sine):], args.target):
-        tests.append(CalibrationTest(name, "fv", target=load_target(path), force_noise=args.force_noise))
+        tests.append(CalibrationTest(name, "fv", target=load_target(path), force_noise=args.force_noise,
+                                     programme=load_programme(args.fv_programme) if args.fv_programme else None))
     return tests
 
 

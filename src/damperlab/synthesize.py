@@ -42,7 +42,7 @@ from ._files import replace_into
 from ._netcdf import cf_conventions
 from .errors import InputError
 from .measurement import Measurement
-from .parameters import Parameters, default_parameters, flatten, parameter_hash, replace
+from .parameters import Parameters, default_parameters, leaves, parameter_hash, replace
 from .simulation import drive_settings, package_version, simulate
 
 DISCREPANCIES: dict[str, tuple[dict[str, float], str]] = {
@@ -101,7 +101,7 @@ def synthesize(parameters: Parameters | None = None, drive: Drive | None = None,
     channels = {name: result[name].copy() for name in CHANNEL_SIGNALS}
     rng = np.random.default_rng(seed)
     channels["rod_acceleration"] = channels["rod_acceleration"] + noise * rng.standard_normal(len(result.time))
-    flat = flatten(params)
+    flat = leaves(params)  # an array element (a shim) is a truth path too
     paths = list(dict.fromkeys([*TRUTH_PATHS, *truth_paths]))
     unknown = [path for path in paths if path not in flat]
     if unknown:

@@ -42,6 +42,8 @@ from __future__ import annotations
 import numpy as np
 from scipy import signal, special, stats
 
+from ..spectra import log_psd, welch_psd
+
 LN10 = float(np.log(10.0))
 BOOTSTRAP_DRAWS = 400  # noise records of the bootstrap (each one Welch PSD, no model run)
 ALPHA = 0.01  # false-alarm probability of the lack-of-fit test
@@ -118,12 +120,24 @@ def noise_bootstrap(model, model_acceleration, noise_floor: float, draws: int = 
         Number of noise records B.
     seed : int
         Seed of the noise.
+
+    Notes
+    -----
+    Each draw is treated as the measurement is: the Welch log10 PSD of the noisy record
+    *without* the noise floor (it already holds the noise), minus the model's log10(g + n).
+    Adding the floor to the noisy record as well counted the noise twice: in noise-dominated
+    bins the draws had mean log10 2 and half the true scatter.
     """
     a = np.asarray(model_acceleration, dtype=float)
     reference = model.log_psd_of(a)
     rms = np.sqrt(noise_floor * model.rate / 2.0)
     rng = np.random.default_rng(seed)
-    return np.array([model.log_psd_of(a + rms * rng.standard_normal(a.size)) - reference for _ in range(draws)])
+
+    def measured(y):
+        _, psd = welch_psd(y[model.first_sample:], model.rate, **model.welch)
+        return log_psd(psd[model.bins])
+
+    return np.array([measured(a + rms * rng.standard_normal(a.size)) - reference for _ in range(draws)])
 
 
 def _project_out(jacobian: np.ndarray, r: np.ndarray) -> np.ndarray:
@@ -202,7 +216,8 @@ def lack_of_fit(residual, jacobian, *, n_samples: int, welch: dict, bootstrap: n
         level = "the noise level" if bootstrap is not None else "the largest noise-only level"
         out.update(verdict="model discrepancy", trustworthy=False,
                    message=f"model discrepancy: residual {ratio:.3g}x {level} (p = {p:.2g}); intervals are not "
-                           "trustworthy - the model cannot explain the measurement with these free parameters")
+                           "trustworthy - the model cannot explain the measurement with these free parameters, "
+                           "or the optimiser sits in a local minimum (try more starts: multistart)")
     elif bootstrap is not None:
         out.update(verdict="consistent", trustworthy=True,
                    message=f"consistent with noise: residual {ratio:.3g}x the noise level (p = {p:.2g})")

@@ -41,7 +41,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..measurement import Measurement, read_measurement
-from ..parameters import Parameters, default_parameters, flatten, replace
+from ..parameters import Parameters, default_parameters, leaves, replace
 from .free import FreeParameter, free_parameters
 from .lackoffit import log10_variance_bound, noise_bootstrap
 from .problem import CalibrationProblem
@@ -200,7 +200,7 @@ class MultiProblem:
         self.base_free = free_parameters(free)
         self.unknowns = tuple(self._unknowns(per_test))
         self.free = self.unknowns
-        flat = flatten(self.parameters)
+        flat = leaves(self.parameters)
         self.blocks: list[TestBlock] = []
         start = 0
         for test in tests:
@@ -331,7 +331,7 @@ class MultiProblem:
 
     def start_values(self, start: Mapping[str, float] | None = None) -> np.ndarray:
         """Start values [units]: ``start`` {name: value}, else the test's ``set``, else the a-priori set."""
-        flat = flatten(self.parameters)
+        flat = leaves(self.parameters)
         start = dict(start or {})
         unknown = set(start) - set(self.paths)
         if unknown:

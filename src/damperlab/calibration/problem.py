@@ -27,7 +27,7 @@ import numpy as np
 from ..drives import ReplayDrive
 from ..errors import InputError
 from ..measurement import Measurement
-from ..parameters import Parameters, default_parameters, flatten, replace
+from ..parameters import Parameters, default_parameters, leaves, replace
 from ..simulation import simulate
 from ..spectra import PSD_FLOOR, log_psd, welch_psd
 from .free import TABLE3, FreeParameter, free_parameters
@@ -199,7 +199,7 @@ class CalibrationProblem:
                                    float(newton_tol), float(noise_floor))
 
     def _check_free_values(self):
-        flat = flatten(self.parameters)
+        flat = leaves(self.parameters)
         for free in self.free:
             value = flat.get(free.path)
             if isinstance(value, bool) or not isinstance(value, float):
@@ -214,7 +214,7 @@ class CalibrationProblem:
 
     def start_values(self, start: Mapping[str, float] | None = None) -> np.ndarray:
         """Free values of the a-priori set [units], with ``start`` overrides; InputError if outside the bounds."""
-        flat = flatten(self.parameters)
+        flat = leaves(self.parameters)
         start = dict(start or {})
         unknown = set(start) - set(self.paths)
         if unknown:

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 from scipy import stats
 
-from ..parameters import Parameters, flatten
+from ..parameters import Parameters, leaves
 from .candidates import MAX_CORRELATION, plain_name
 
 
@@ -72,7 +72,7 @@ def changes(golden: PartFit, part: PartFit, candidates, level: float = 0.95, min
             apart.setdefault(a, []).append(f"the tests cannot tell it apart from {plain_name(b)} (correlation {r:+.3f})")
     rows = []
     for f in candidates:
-        g = float(golden.values.get(f.path, flatten(golden.parameters)[f.path]))
+        g = float(golden.values.get(f.path, leaves(golden.parameters)[f.path]))
         p = float(part.values[f.path])
         d = math.log10(p / g)
         se = math.hypot(part.se_decades[f.path], golden.se_decades.get(f.path, 0.0))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..calibration.free import TABLE3, FreeParameter
 from ..errors import InputError, ParameterError
-from ..parameters import Parameters, field_info, flatten
+from ..parameters import Parameters, field_info, leaves
 
 VALVES = ("piston_rebound", "piston_compression", "base_compression", "base_intake", "rod_guide")
 OTHER_ALIASES = {"gas_pressure": "damper.geometry.gas_pressure", "friction": "damper.friction.max_force",
@@ -38,7 +38,7 @@ def candidate_parameters(candidates, parameters: Parameters) -> tuple[FreeParame
     ``aeration``), a dotted path (bounds ×0.5–×2 of its value in ``parameters``, log10), or
     ``"path:lower:upper[:log]"`` / :class:`FreeParameter` (given bounds)."""
     items = DEFAULT_CANDIDATES if candidates is None else [candidates] if isinstance(candidates, str) else candidates
-    flat = flatten(parameters)
+    flat = leaves(parameters)
     out = []
     for item in items:
         if isinstance(item, FreeParameter):

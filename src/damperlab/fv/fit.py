@@ -35,7 +35,7 @@ from scipy.optimize import least_squares
 from .._progress import progress_callback
 from ..errors import InputError, SimulationError
 from ..model import static_gas_force
-from ..parameters import Parameters, default_parameters, flatten, replace
+from ..parameters import Parameters, default_parameters, leaves, replace
 from .characterise import fv_from_model
 from .conventions import REBOUND_POSITIVE, check_convention
 from .fit_output import INTERVAL_METHOD, FitOutput
@@ -240,7 +240,7 @@ def fit_fv(target: FVTarget, parameters: Parameters | None = None, free: Sequenc
         programme = load_programme("quick").with_velocities(target.velocities, **stroke)
     elif isinstance(programme, (str, Path)):
         programme = load_programme(programme)
-    flat = flatten(base)
+    flat = leaves(base)
     starts = {}
     for key, value in (initial or {}).items():
         path = ALIASES.get(key, key)

@@ -21,7 +21,7 @@ import math
 from typing import Mapping, Sequence
 
 from ..errors import InputError
-from ..parameters import Parameters
+from ..parameters import Parameters, split_index
 from ..parameters.schema import RANGES
 
 VALVES = ("piston_rebound", "piston_compression", "base_compression", "base_intake")
@@ -60,8 +60,11 @@ def plausible_range(params: Parameters, path: str) -> tuple[float, float, str]:
     InputError
         For an unknown path, an array, a switch or text, or a field without a range.
     """
-    node, name = _owner(params, path)
+    whole, index = split_index(path)
+    node, name = _owner(params, whole)
     value = getattr(node, name)
+    if index is not None and isinstance(value, tuple) and index < len(value):
+        value = value[index]  # one element of an array (a shim's thickness): its array's range
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         kind = "an array" if isinstance(value, tuple) else f"not a number ({value!r:.40})"
         raise InputError(f"cannot fit {path!r}: it is {kind}; free a scalar parameter")

@@ -77,6 +77,45 @@ def flatten(params: Any, prefix: str = "") -> dict[str, Any]:
     return flat
 
 
+def split_index(path: str) -> tuple[str, int | None]:
+    """``("a.b.shims", 2)`` for ``"a.b.shims[2]"`` (an element of an array field); ``(path, None)`` otherwise."""
+    if path.endswith("]") and "[" in path:
+        base, _, index = path[:-1].rpartition("[")
+        if index.isdigit():
+            return base, int(index)
+    return path, None
+
+
+def leaves(params: Any) -> dict[str, Any]:
+    """:func:`flatten` plus one entry per element of every numeric array, e.g. ``…shim_thicknesses[0]``.
+
+    The indexed paths are what studies, fits and calibrations may vary in an array (a shim's
+    thickness, a table point); :func:`replace` accepts them.
+    """
+    flat = flatten(params)
+    out = dict(flat)
+    for path, value in flat.items():
+        if isinstance(value, list) and all(isinstance(v, float) for v in value):
+            out.update((f"{path}[{i}]", v) for i, v in enumerate(value))
+    return out
+
+
+def value_at(params: Any, path: str) -> Any:
+    """The value at a dotted path, an indexed array element included (ParameterError if none)."""
+    base, index = split_index(path)
+    flat = flatten(params)
+    if base not in flat:
+        raise ParameterError(f"unknown parameter {path!r}")
+    value = flat[base]
+    if index is None:
+        return value
+    if not isinstance(value, list):
+        raise ParameterError(f"{path!r}: {base} is not an array")
+    if index >= len(value):
+        raise ParameterError(f"{path!r}: {base} has {len(value)} elements (indices 0 to {len(value) - 1})")
+    return value[index]
+
+
 def _flatten_into(flat: dict[str, Any], path: str, value: Any) -> None:
     if isinstance(value, dict):
         for k, v in value.items():
@@ -92,6 +131,7 @@ def field_info(path: str) -> dict[str, Any]:
     :data:`damperlab.parameters.schema.RANGES`' row (None for sections and text fields).
     """
     cls: Any = Parameters
+    path, _ = split_index(path)  # an array element has its array's unit and range
     parts = path.split(".")
     for i, part in enumerate(parts):
         if _is_valve(cls):
@@ -334,6 +374,7 @@ def replace(params: Parameters, updates: Mapping[str, Any], *, source: str = "re
     >>> p = replace(default_parameters(), {"damper.topmount.stiffness": 2.0e5})
     >>> p = replace(p, {"damper.geometry.gas_pressure": {"value": 8, "unit": "bar"}, "name": "mine"})
     """
+    updates = whole_arrays(params, updates, source)
     name = params.name
     nested: dict[str, Any] = {}
     known = _known_paths(params)
@@ -363,6 +404,34 @@ def replace(params: Parameters, updates: Mapping[str, Any], *, source: str = "re
             node[parts[-1]] = {"value": value, "source": source}
     result = parameters_from_dict(nested, base=params, origin=source) if nested else params
     return result if name == result.name else dataclasses.replace(result, name=name)
+
+
+def whole_arrays(params: Parameters, updates: Mapping[str, Any], source: str = "replace()") -> Mapping[str, Any]:
+    """``updates`` with indexed paths (``…shim_thicknesses[1]``) merged into whole-array updates."""
+    indexed = [p for p in updates if isinstance(p, str) and split_index(p)[1] is not None]
+    if not indexed:
+        return updates
+    out = {p: v for p, v in updates.items() if p not in indexed}
+    arrays: dict[str, list] = {}
+    for path in indexed:
+        base, index = split_index(path)
+        if base in out:
+            raise ParameterError(f"{source}: {path!r} and {base!r} both given; give one of them")
+        try:
+            value_at(params, path)  # the base is an array and holds the index
+        except ParameterError as exc:
+            raise ParameterError(f"{source}: {exc}") from None
+        arrays.setdefault(base, list(value_at(params, base)))
+        unit = field_info(base)["unit"]
+        value = updates[path]
+        if isinstance(value, Mapping) and set(value) <= _WRAPPER_KEYS and "value" in value:
+            value = to_si(value["value"], value["unit"], unit, f"{source}: {path}") if "unit" in value \
+                else value["value"]
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParameterError(f"{source}: {path}: expected a number [{unit}], got {value!r:.60}")
+        arrays[base][index] = float(value)
+    out.update(arrays)
+    return out
 
 
 def _known_paths(params: Parameters) -> set[str]:

@@ -25,7 +25,7 @@ import numpy as np
 from .._netcdf import cf_conventions
 from ..errors import InputError
 from ..executor import Executor, make_executor
-from ..parameters import Parameters, default_parameters, flatten, parameter_hash
+from ..parameters import Parameters, default_parameters, leaves, parameter_hash
 from ..simulation import package_version
 from ..spectra import band_rms
 from ._output import json_attr, read_netcdf, write_csv, write_json, write_netcdf
@@ -406,7 +406,7 @@ def run_global_study(definition: "StudyDefinition", parameters: Parameters | Non
     response = response if response is not None else definition.response(params)
     design = GlobalDesign(definition.global_factors, definition.morris if method == "morris" else definition.sobol)
     x = design.sample()
-    nominal = flatten(params)
+    nominal = leaves(params)
     computation = response.describe()
     runs = []
     for i, row in enumerate(x):

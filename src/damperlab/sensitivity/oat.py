@@ -25,7 +25,7 @@ from .._files import safe_name
 from .._netcdf import cf_conventions
 from ..errors import InputError
 from ..executor import Executor, make_executor
-from ..parameters import Parameters, default_parameters, flatten, parameter_hash
+from ..parameters import Parameters, default_parameters, leaves, parameter_hash
 from ..simulation import package_version
 from ..spectra import band_levels, band_rms, log_psd
 from ._output import json_attr, read_netcdf, write_csv, write_json, write_netcdf
@@ -93,7 +93,7 @@ def oat_runs(definition: StudyDefinition, parameters: Parameters,
     index : dict
         ``(factor name, multiplier)`` → position in ``runs`` (every factor maps 1.0 to nominal).
     """
-    nominal = flatten(parameters)
+    nominal = leaves(parameters)
     runs = [plan_run(parameters, {}, "nominal", computation)]
     index = {(f.name, 1.0): 0 for f in definition.factors}
     for rng in definition.ranges:

@@ -11,7 +11,7 @@ import numpy as np
 
 from ..errors import InputError, SimulationError
 from ..executor import Executor, TaskOutcome
-from ..parameters import Parameters, flatten, replace
+from ..parameters import Parameters, flatten, replace, split_index, whole_arrays
 from .store import StudyStore, key_from_hash
 
 
@@ -81,7 +81,8 @@ def plan_run(base: Parameters, changes: Mapping[str, Any], label: str, computati
     flat = _flat(base)
     changes = {path: _plain(value, flat.get(path)) for path, value in changes.items()}
     values = dict(flat)
-    values.update(changes)
+    indexed = any(split_index(p)[1] is not None for p in changes)  # an element of an array: hash the whole array
+    values.update(whole_arrays(base, changes, f"study run {label}") if indexed else changes)
     phash = hashlib.sha256(repr(sorted(values.items())).encode()).hexdigest()[:16]  # as parameter_hash
     return Run(key_from_hash(phash, computation), label, changes, base, parameter_hash=phash)
 

@@ -72,3 +72,73 @@ def multi_case(duration: float = 2.0, repeats: int = 1, workers: int | None = No
         print("  lack of fit: " + "; ".join(f"{t}: {v['verdict']}" for t, v in result.lack_of_fit.items()))
     if repeats > 1:
         print("truth inside the 95 % joint interval: " + ", ".join(f"{n}: {k}/{repeats}" for n, k in inside.items()))
+
+
+def coverage(seeds: int, duration: float = 2.0, workers: int | None = 2, from_truth: bool = False,
+             out: str | None = None) -> dict:
+    """Coverage of the joint 95 % intervals over ``seeds`` noise seeds of the case (module notes).
+
+    Per seed: estimate, standard error (transformed coordinate), interval, whether it holds the
+    truth, z = (T̂ − T_true)/se. Prints the counts with their Clopper–Pearson 95 % interval, the
+    mean and rms of z (an honest interval: mean 0, rms 1), and writes the rows to ``out``
+    (JSON) after every seed.
+    """
+    import json
+
+    from scipy import stats
+
+    rows = []
+    t0 = time.perf_counter()
+    for seed in range(seeds):
+        tests, prior = make_tests(duration, seed)
+        result = calibrate_tests(tests, prior, free=[f"{SCALE}:0.5:2", f"{SHARE}:0:1"], truth=TRUE, workers=workers,
+                                 start=TRUE if from_truth else None)
+        u = result.uncertainty
+        row = {"seed": seed, "evaluations": result.runs[0]["evaluations"],
+               "verdicts": {t: v["verdict"] for t, v in result.lack_of_fit.items()}}
+        for i, name in enumerate(result.names):
+            lo, hi = result.intervals[name]
+            row[name] = {"estimate": result.values[name], "se": float(u.standard_error[i]), "lower": lo, "upper": hi,
+                         "inside": bool(lo <= TRUE[name] <= hi),
+                         "z": float((result.values[name] - TRUE[name]) / u.standard_error[i])}
+        rows.append(row)
+        print(f"seed {seed}: " + ", ".join(f"{n.rsplit('.', 1)[-1]} {row[n]['estimate']:.5f} z {row[n]['z']:+.2f}"
+                                           for n in TRUE) + f" ({time.perf_counter() - t0:.0f} s)", flush=True)
+        if out:
+            with open(out, "w") as fh:
+                json.dump({"duration": duration, "from_truth": from_truth, "rows": rows}, fh, indent=1)
+    summary = {}
+    for name in TRUE:
+        k = sum(r[name]["inside"] for r in rows)
+        lo = stats.beta.ppf(0.025, k, seeds - k + 1) if k > 0 else 0.0
+        hi = stats.beta.ppf(0.975, k + 1, seeds - k) if k < seeds else 1.0
+        z = np.array([r[name]["z"] for r in rows])
+        summary[name] = {"inside": k, "of": seeds, "clopper_pearson": (float(lo), float(hi)),
+                         "z_mean": float(np.mean(z)), "z_rms": float(np.sqrt(np.mean(z ** 2))),
+                         "spread_over_se": float(np.std(z, ddof=1))}
+        print(f"{name}: truth inside {k}/{seeds} = {k / seeds:.0%} (Clopper-Pearson 95 % [{lo:.0%}, {hi:.0%}]); "
+              f"z mean {np.mean(z):+.2f} (±{np.std(z, ddof=1) / np.sqrt(seeds):.2f}), rms {summary[name]['z_rms']:.2f}, "
+              f"sd {summary[name]['spread_over_se']:.2f}")
+    print(f"{seeds} seeds in {time.perf_counter() - t0:.0f} s")
+    return summary
+
+
+def main() -> None:
+    import argparse
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=2.0, help="random tests' length [s]")
+    parser.add_argument("--coverage", type=int, metavar="N", help="coverage over N noise seeds")
+    parser.add_argument("--repeats", type=int, default=1, help="seeds of the printed case (without --coverage)")
+    parser.add_argument("--workers", type=int, default=2, help="Jacobian processes")
+    parser.add_argument("--from-truth", action="store_true", help="start at the truth (not the prior 1.0, 0.3)")
+    parser.add_argument("--out", help="JSON file of the per-seed rows (--coverage)")
+    args = parser.parse_args()
+    if args.coverage:
+        coverage(args.coverage, args.duration, args.workers, args.from_truth, args.out)
+    else:
+        multi_case(args.duration, args.repeats, args.workers)
+
+
+if __name__ == "__main__":
+    main()

@@ -37,3 +37,21 @@ def test_dyno_files_fitted_with_disc_valves_inside_the_band():
     assert fit.values == pytest.approx([README_FIT[V + "piston_rebound.bleed_area"],
                                         README_FIT[V + "piston_compression.bleed_area"], 31.9], rel=0.05)
     assert fit.programme.amplitudes[0] == pytest.approx(measured["amplitude"][0])  # the rig's own stroke
+
+
+SHIM_FIT = {V + "piston_rebound.bleed_area": 1.79e-6, V + "piston_rebound.shim_thicknesses[0]": 2.49e-4,
+            V + "piston_rebound.shim_thicknesses[1]": 3.23e-4, V + "piston_rebound.shim_thicknesses[2]": 2.39e-4,
+            V + "piston_compression.bleed_area": 3.18e-6, V + "base_compression.bleed_area": 5e-5,
+            V + "piston_rebound.preload_deflection": 2e-6, "damper.friction.max_force": 23.6}
+
+
+def test_dyno_files_fitted_by_thinner_rebound_shims():
+    """The README's shim fit: the converted rebound stack (three 0.73 mm shims) thinned to 0.24-0.32 mm
+    meets all eight points with the pressure areas left as converted; its rounded result refits in a few
+    evaluations and stays inside the band."""
+    target = damping_target(fv_from_measurement(DYNO))
+    params = dl.replace(physical_valves(dl.default_parameters())[0], SHIM_FIT)
+    fit = fit_fv(target, params, [V + "piston_compression.bleed_area", "friction"], force_kind="damping",
+                 max_nfev=10)
+    assert fit.fitted, fit.summary()
+    assert max(abs(r["error_percent"]) for r in fit.rows) < 14.0

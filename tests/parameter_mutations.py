@@ -30,7 +30,33 @@ max_pressure = 200
 duration = { value = 2000, unit = "ms" }
 seed = 3
 """
-SAMPLES = (BASE, PARTIAL)
+DISC = b"""name = "disc valves"
+[damper.valves.base_compression]
+kind = "disc"
+bleed_area = { value = 1.2, unit = "mm^2", source = "drawing" }
+port_area = { value = 30, unit = "mm^2" }
+seat_radius = { value = 10, unit = "mm" }
+clamp_radius = { value = 4, unit = "mm" }
+pressure_area = { value = 1.5, unit = "cm^2" }
+max_lift = { value = 0.4, unit = "mm" }
+preload_deflection = { value = 0.05, unit = "mm" }
+spring_stiffness = 0
+shim_diameters = { value = [22, 20, 18], unit = "mm", source = "stack card" }
+shim_thicknesses = { value = [0.2, 0.2, 0.15], unit = "mm" }
+youngs_modulus = 2.06e11
+poisson_ratio = 0.3
+max_pressure = { value = 300, unit = "bar" }
+[damper.valves.base_intake]
+kind = "disc"
+bleed_area = 1e-12
+port_area = 2e-5
+seat_radius = 0.008
+pressure_area = 1e-4
+max_lift = 1e-3
+spring_stiffness = 2000
+preload_deflection = 1e-3
+"""
+SAMPLES = (BASE, PARTIAL, DISC)
 KINDS = ("flip", "truncate", "insert", "swap", "huge", "unicode", "lines", "unit")
 # values of other types, wrong units, hostile strings and numbers put in place of a value
 REPLACEMENTS = (b'"text"', b"true", b"[1, 2]", b"{}", b'{ value = 1, unit = "bar" }', b"1979-05-27", b"9" * 400,

@@ -11,6 +11,7 @@ scaling (bin width 3.9 Hz).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -62,7 +63,10 @@ def white_noise_psd(rms, fs=2000.0):
     """One-sided PSD [(unit)^2/Hz] of white noise of standard deviation ``rms`` sampled at ``fs`` [Hz]: 2·rms²/fs."""
     if not (np.isfinite(rms) and rms >= 0 and fs > 0):
         raise InputError(f"white_noise_psd: need rms >= 0 and fs > 0, got rms={rms!r}, fs={fs!r}")
-    return 2.0 * float(rms) ** 2 / float(fs)
+    psd = 2.0 * float(rms) * float(rms) / float(fs)
+    if not math.isfinite(psd):
+        raise InputError(f"white_noise_psd: rms={rms!r} at fs={fs!r} Hz gives no finite PSD")
+    return psd
 
 
 def psd_difference_db(a, b, fs=2000.0, f_max=500.0):

@@ -77,17 +77,24 @@ def valve_points(valve, density: float) -> tuple[np.ndarray, np.ndarray]:
 def valve_flow(valve, delta_p, density: float) -> np.ndarray:
     """Flow [m^3/s] of a valve of any kind at ``delta_p`` >= 0 [Pa], with its ``flow_scale``.
 
-    Disc valves by their law; tables (and parametric valves) by the model's monotone cubic
+    Disc valves by their law up to ``max_pressure`` and beyond it as the model runs them (its
+    table continued linearly); tables (and parametric valves) by the model's monotone cubic
     through their points, continued linearly (:func:`damperlab.physics.valves.table_flow`).
     """
     from .physics.valves import table_arrays, table_flow
 
     dp = np.atleast_1d(np.asarray(delta_p, dtype=float))
+    law_part = None
     if isinstance(valve, DiscValve):
-        return valve.flow_scale * disc_valve_flow(valve, dp, density)
+        law_part = dp <= valve.max_pressure
+        if law_part.all():
+            return valve.flow_scale * disc_valve_flow(valve, dp, density)
     x, y, d = table_arrays(*valve_points(valve, density))
     xs, ys, ds = x[None, :], y[None, :], d[None, :]
-    return valve.flow_scale * np.array([table_flow(v, xs, ys, ds, 0, len(x)) for v in dp])
+    q = np.array([table_flow(v, xs, ys, ds, 0, len(x)) for v in dp])
+    if law_part is not None:
+        q[law_part] = disc_valve_flow(valve, dp[law_part], density)
+    return valve.flow_scale * q
 
 
 # --------------------------------------------------------------------------- nearest physical valve

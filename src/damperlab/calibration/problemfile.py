@@ -50,7 +50,7 @@ from typing import Any
 
 from ..errors import InputError
 from .free import TRANSFORMS, FreeParameter
-from .testcase import KINDS, CalibrationTest
+from .testcase import KINDS, WEIGHTS, CalibrationTest
 
 TOP_KEYS = ("parameters", "method", "covariance", "level", "multistart", "seed", "max_iterations", "free", "start",
             "test")
@@ -185,6 +185,7 @@ def _test(where: str, index: int, item: dict, folder: Path) -> CalibrationTest:
     for key in ("name", "kind", "file"):
         if key not in item:
             raise InputError(f"{here}: missing key {key!r}")
+    _string(here, "name", item["name"])
     kind = item["kind"]
     if kind not in KINDS:
         raise InputError(f"{here}: kind = {kind!r} is not one of {', '.join(KINDS)}")
@@ -194,6 +195,9 @@ def _test(where: str, index: int, item: dict, folder: Path) -> CalibrationTest:
     options: dict[str, Any] = {}
     if "weight" in item:
         options["weight"] = _number(here, "weight", item["weight"], positive=True)
+        if not WEIGHTS[0] <= options["weight"] <= WEIGHTS[1]:
+            raise InputError(f"{here}: weight = {item['weight']!r} must lie from {WEIGHTS[0]:g} to {WEIGHTS[1]:g} "
+                             "(weights are relative)")
     rig = ("discard", "fade_in", "noise_rms", "noise_floor", "drive_channel")
     applies = {"random": ("band", *rig), "sine": ("harmonics", *rig),
                "fv": ("force_noise", "programme", "relative_tolerance")}

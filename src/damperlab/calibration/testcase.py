@@ -15,6 +15,9 @@ from ..errors import InputError
 KINDS = ("random", "fv", "sine")
 
 
+WEIGHTS = (1e-6, 1e6)  # relative weights [J]: a million either way is beyond any sensible one (1e300 overflowed
+# the intervals' squared scores: every interval NaN, every unknown "not identifiable")
+
 @dataclass(frozen=True)
 class CalibrationTest:
     """One test of a multi-test calibration.
@@ -92,9 +95,10 @@ class CalibrationTest:
         if self.kind == "fv" and self.target is None:
             raise InputError(f"test {name}: an fv test needs a target")
         weight = self.weight
-        if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not (math.isfinite(weight)
-                                                                                     and weight > 0):
-            raise InputError(f"test {name}: weight must be a positive number, got {weight!r}")
+        if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not (
+                WEIGHTS[0] <= weight <= WEIGHTS[1]):
+            raise InputError(f"test {name}: weight must be a number from {WEIGHTS[0]:g} to {WEIGHTS[1]:g} "
+                             f"(relative weights), got {weight!r}")
         if self.force_noise is not None and not (isinstance(self.force_noise, (int, float))
                                                  and math.isfinite(self.force_noise) and self.force_noise > 0):
             raise InputError(f"test {name}: force_noise must be a positive force [N], got {self.force_noise!r}")
@@ -106,4 +110,4 @@ class CalibrationTest:
         object.__setattr__(self, "set", {str(k): v for k, v in dict(self.set or {}).items()})
 
 
-__all__ = ["KINDS", "CalibrationTest"]
+__all__ = ["KINDS", "WEIGHTS", "CalibrationTest"]

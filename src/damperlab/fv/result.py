@@ -250,10 +250,20 @@ class FVResult:
                 raise InputError(f"{path}: not valid JSON ({exc})") from None
             return cls.from_dict(data, origin=str(path))
         if suffix == ".nc":
-            with xr.open_dataset(path, engine="h5netcdf") as ds:
-                ds.load()
-                ds["source"] = ds["source"].astype(str)
-                return cls(ds)
+            try:
+                with xr.open_dataset(path, engine="h5netcdf") as ds:
+                    ds.load()
+                    missing = [name for name in ("source", "rebound_velocity") if name not in ds.variables]
+                    if missing:
+                        raise InputError(f"{path}: not a damperlab F–v result (no variable {missing[0]!r}; "
+                                         "a measurement is read with --measurement)")
+                    ds["source"] = ds["source"].astype(str)
+                    return cls(ds)
+            except InputError:
+                raise
+            except (OSError, ValueError) as exc:
+                first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+                raise InputError(f"{path}: unreadable netCDF F–v result ({first})") from None
         raise InputError(f"{path}: cannot load an F–v result from {suffix!r} (use .json or .nc)")
 
     def points_csv(self) -> str:

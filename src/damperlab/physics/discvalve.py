@@ -53,13 +53,36 @@ def annular_plate_stiffness(clamp_radius, outer_radius, thickness, youngs_modulu
     b, a, nu = float(clamp_radius), float(outer_radius), float(poisson_ratio)
     beta = b / a
     rigidity = youngs_modulus * thickness ** 3 / (12.0 * (1.0 - nu * nu))
-    # with C4 = 1: w'(β) = 0 and M_r(1) = 0 fix C2, C3; Δw = w(1) − w(β)
-    lb = math.log(beta)
-    lhs = np.array([[1.0 / beta, 2.0 * beta], [-(1.0 - nu), 2.0 * (1.0 + nu)]])
-    rhs = np.array([-(2.0 * beta * lb + beta), -(3.0 + nu)])
-    c2, c3 = np.linalg.solve(lhs, rhs)
-    deflection = -c2 * lb + c3 * (1.0 - beta * beta) - beta * beta * lb
+    if beta == 0.0:  # the limit b → 0: a solid plate held at its centre, Δw = (3 + ν)/(2(1 + ν))
+        deflection = (3.0 + nu) / (2.0 * (1.0 + nu))
+    elif beta > NEAR_CLAMP:  # the terms cancel to O((1 − β)³): evaluated with 80 digits
+        deflection = _deflection_exact(b, a, nu)
+    else:
+        # with C4 = 1: w'(β) = 0 and M_r(1) = 0 fix C2, C3; Δw = w(1) − w(β)
+        lb = math.log(beta)
+        lhs = np.array([[1.0 / beta, 2.0 * beta], [-(1.0 - nu), 2.0 * (1.0 + nu)]])
+        rhs = np.array([-(2.0 * beta * lb + beta), -(3.0 + nu)])
+        c2, c3 = np.linalg.solve(lhs, rhs)
+        deflection = -c2 * lb + c3 * (1.0 - beta * beta) - beta * beta * lb
     return 8.0 * math.pi * rigidity / (a * a * abs(deflection))
+
+
+NEAR_CLAMP = 0.999  # above this b/a the float closed form loses more than 1e-7 of Δw to cancellation
+
+
+def _deflection_exact(b: float, a: float, nu: float) -> float:
+    """Δw/C4 of :func:`annular_plate_stiffness` in 80-digit decimals (C2, C3 solved by Cramer's rule)."""
+    import decimal
+
+    with decimal.localcontext() as ctx:
+        ctx.prec = 80
+        one, two = decimal.Decimal(1), decimal.Decimal(2)
+        beta, v = decimal.Decimal(b) / decimal.Decimal(a), decimal.Decimal(nu)
+        lb, b2 = beta.ln(), beta * beta
+        det = 2 * (1 + v) / beta + 2 * beta * (1 - v)
+        c2 = 4 * beta * (one - (1 + v) * lb) / det
+        c3 = (-(3 + v) / beta - (1 - v) * beta * (two * lb + one)) / det
+        return float(-c2 * lb + c3 * (one - b2) - b2 * lb)
 
 
 def stack_stiffness(clamp_radius, seat_radius, shim_diameters, shim_thicknesses, youngs_modulus, poisson_ratio):

@@ -18,7 +18,7 @@ from damperlab.errors import InputError
 from damperlab.fv import FVTarget
 from damperlab.fv.target import load_target
 from damperlab.parameters import DiscValve, load_parameters
-from damperlab.physics.discvalve import annular_plate_stiffness
+from damperlab.physics.discvalve import annular_plate_stiffness, stack_stiffness
 from damperlab.physics.valves import table_arrays, table_flow
 from damperlab.spectra import white_noise_psd
 
@@ -173,3 +173,22 @@ def test_mutated_disc_valve_files_load_cleanly_and_tabulate(tmp_path):
                 assert np.all(np.isfinite(q)) and np.all(np.diff(dp) > 0) and np.all(np.diff(q) >= 0), (i, name)
     assert valid >= 3  # the loop reaches the tabulation, not only the loader
     assert dl.InputError is InputError
+
+
+# --------------------------------------------------------------------------- open: the stack's lever rule
+
+@pytest.mark.xfail(strict=True, reason="open (review round 4): the lever-ratio rule for a backing shim smaller than "
+                   "the seat treats the face shim as a rigid lever; beam theory of two cantilevers in contact at the "
+                   "backing shim's edge gives a far smaller stiffening, and the rule diverges as the backing shim's "
+                   "edge nears the clamp (a replacement needs a contact model of the stack)")
+@pytest.mark.parametrize("backing_span, beam_ratio", [(0.5, 1.641), (0.001, 1.001)])
+def test_a_short_backing_shim_stiffens_the_stack_as_beam_theory_says(backing_span, beam_ratio):
+    """Near-strip annulus (b/a = 0.99, plate/strip 0.995): face shim to the seat, a backing shim of the
+    same thickness whose free span is ``backing_span`` of the face's. Beam theory (contact at the
+    backing's tip, R = P(3L − l)/(4l)): k/k_face = 1/(3(1/3 − (3 − λ)²λ/24)), λ = l/L — 1.641 at
+    λ = 0.5 and → 1 as λ → 0. The rule gives 3.0 and ~1000."""
+    clamp, seat = 0.0099, 0.010
+    backing = 2 * (clamp + backing_span * (seat - clamp))
+    face = stack_stiffness(clamp, seat, (0.020,), (2e-4,), E, NU)
+    both = stack_stiffness(clamp, seat, (0.020, backing), (2e-4, 2e-4), E, NU)
+    assert both / face == pytest.approx(beam_ratio, rel=0.1)

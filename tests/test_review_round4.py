@@ -192,3 +192,10 @@ def test_a_short_backing_shim_stiffens_the_stack_as_beam_theory_says(backing_spa
     face = stack_stiffness(clamp, seat, (0.020,), (2e-4,), E, NU)
     both = stack_stiffness(clamp, seat, (0.020, backing), (2e-4, 2e-4), E, NU)
     assert both / face == pytest.approx(beam_ratio, rel=0.1)
+
+
+@pytest.mark.parametrize("top, key", [('method = "bogus"\n', "method"), ('covariance = "hc4"\n', "covariance")])
+def test_problem_file_names_itself_for_a_bad_method_or_covariance(tmp_path, top, key):
+    """These were refused only by calibrate_tests, without the file or the key ("unknown method 'bogus'")."""
+    with pytest.raises(InputError, match=f"problem.toml: {key} = "):
+        read_problem(_problem(tmp_path, 'name = "r1"\n', top))

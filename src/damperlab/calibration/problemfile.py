@@ -109,9 +109,14 @@ def read_problem(path) -> dict[str, Any]:
         out["parameters"] = folder / _string(where, "parameters", data["parameters"])
         if not out["parameters"].is_file():
             raise InputError(f"{where}: parameters = {data['parameters']!r}: no such file ({out['parameters']})")
-    for key in ("method", "covariance"):
+    from .optimisers import METHODS
+    from .uncertainty import COVARIANCES
+
+    for key, allowed in (("method", (*METHODS, "compare")), ("covariance", COVARIANCES)):
         if key in data:
             out[key] = _string(where, key, data[key])
+            if out[key] not in allowed:
+                raise InputError(f"{where}: {key} = {out[key]!r} is not one of {', '.join(allowed)}")
     if "level" in data:
         out["level"] = _number(where, "level", data["level"], positive=True)
     for key in ("multistart", "seed", "max_iterations"):

@@ -75,7 +75,7 @@ def multi_case(duration: float = 2.0, repeats: int = 1, workers: int | None = No
 
 
 def coverage(seeds: int, duration: float = 2.0, workers: int | None = 2, from_truth: bool = False,
-             out: str | None = None) -> dict:
+             out: str | None = None, first_seed: int = 0) -> dict:
     """Coverage of the joint 95 % intervals over ``seeds`` noise seeds of the case (module notes).
 
     Per seed: estimate, standard error (transformed coordinate), interval, whether it holds the
@@ -89,7 +89,7 @@ def coverage(seeds: int, duration: float = 2.0, workers: int | None = 2, from_tr
 
     rows = []
     t0 = time.perf_counter()
-    for seed in range(seeds):
+    for seed in range(first_seed, first_seed + seeds):
         tests, prior = make_tests(duration, seed)
         result = calibrate_tests(tests, prior, free=[f"{SCALE}:0.5:2", f"{SHARE}:0:1"], truth=TRUE, workers=workers,
                                  start=TRUE if from_truth else None)
@@ -132,10 +132,11 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=1, help="seeds of the printed case (without --coverage)")
     parser.add_argument("--workers", type=int, default=2, help="Jacobian processes")
     parser.add_argument("--from-truth", action="store_true", help="start at the truth (not the prior 1.0, 0.3)")
+    parser.add_argument("--first-seed", type=int, default=0, help="first noise seed (--coverage)")
     parser.add_argument("--out", help="JSON file of the per-seed rows (--coverage)")
     args = parser.parse_args()
     if args.coverage:
-        coverage(args.coverage, args.duration, args.workers, args.from_truth, args.out)
+        coverage(args.coverage, args.duration, args.workers, args.from_truth, args.out, args.first_seed)
     else:
         multi_case(args.duration, args.repeats, args.workers)
 

@@ -199,3 +199,19 @@ def test_problem_file_names_itself_for_a_bad_method_or_covariance(tmp_path, top,
     """These were refused only by calibrate_tests, without the file or the key ("unknown method 'bogus'")."""
     with pytest.raises(InputError, match=f"problem.toml: {key} = "):
         read_problem(_problem(tmp_path, 'name = "r1"\n', top))
+
+
+def test_a_diagnosis_candidate_needs_positive_bounds():
+    """A change is log10(part/golden): a candidate free down to 0 (``friction:0:300`` by path) whose
+    part estimate landed on that bound raised ValueError (math domain error) in the analysis."""
+    from damperlab.diagnosis import PartFit, candidate_parameters, changes
+
+    params = dl.default_parameters()
+    cand = candidate_parameters(["damper.friction.max_force:0:300"], params)
+    path = cand[0].path
+    golden = PartFit("golden", params, {path: 30.0}, {path: 0.01}, {path: True}, {}, {}, {}, {})
+    part = PartFit("part", params, {path: 0.0}, {path: 0.01}, {path: True}, {}, {}, {}, {})
+    with pytest.raises(InputError, match="max_force"):
+        changes(golden, part, cand)
+    with pytest.raises(InputError, match="max_force.*positive"):
+        dl.diagnose("golden.nc", "part.nc", params, ["damper.friction.max_force:0:300"])

@@ -156,6 +156,10 @@ def diagnose(golden, part, parameters: Parameters | None = None, candidates=None
         raise InputError(f"max_correlation must lie in (0, 1], got {max_correlation!r}")
     params = parameters if parameters is not None else default_parameters()
     cands = candidate_parameters(candidates, params)
+    for c in cands:
+        if not c.lower > 0:
+            raise InputError(f"candidate {c.path}: lower bound {c.lower!r}: a change is log10(part/golden), so a "
+                             "candidate's bounds must be positive")
     gfree = cands if golden_free is None else cands + tuple(
         f for f in _golden_free(golden_free, cands, params) if f.path not in {c.path for c in cands})
     test_options = {k: options.pop(k) for k in (*RANDOM_OPTIONS, *FV_OPTIONS) if k in options}

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 
 from scipy import stats
 
+from ..errors import InputError
 from ..parameters import Parameters, leaves
 from .candidates import MAX_CORRELATION, plain_name
 
@@ -74,6 +75,9 @@ def changes(golden: PartFit, part: PartFit, candidates, level: float = 0.95, min
     for f in candidates:
         g = float(golden.values.get(f.path, leaves(golden.parameters)[f.path]))
         p = float(part.values[f.path])
+        if not (p > 0 and g > 0):
+            raise InputError(f"candidate {f.path}: golden {g!r}, part {p!r}: a change is log10(part/golden) and "
+                             "needs positive values (give the candidate positive bounds)")
         d = math.log10(p / g)
         se = math.hypot(part.se_decades[f.path], golden.se_decades.get(f.path, 0.0))
         notes = [f"part: {n}" for n in part.notes.get(f.path, [])]

@@ -215,3 +215,16 @@ def test_a_diagnosis_candidate_needs_positive_bounds():
         changes(golden, part, cand)
     with pytest.raises(InputError, match="max_force.*positive"):
         dl.diagnose("golden.nc", "part.nc", params, ["damper.friction.max_force:0:300"])
+
+
+def test_fv_fit_intervals_with_more_unknowns_than_points_flag_the_null_space():
+    """With m residuals < n unknowns, the thin SVD had no row for the n − m null directions: every
+    unknown got a finite standard error (and 'identifiable') though the target cannot fix them all."""
+    from damperlab.fv.fit import _uncertainty
+
+    rng = np.random.default_rng(0)
+    _, se = _uncertainty(rng.normal(size=(2, 3)), np.ones(3), 0.0)
+    assert np.isinf(se).any()
+    jac = rng.normal(size=(8, 3))  # well posed: unchanged, finite
+    _, se = _uncertainty(jac, np.ones(3), 0.1)
+    assert np.all(np.isfinite(se))

@@ -313,10 +313,12 @@ def _uncertainty(jac: np.ndarray, reference: np.ndarray, cost: float) -> tuple[n
     jac = np.asarray(jac, dtype=float)
     m, n = jac.shape
     s2 = max(2.0 * cost / (m - n) if m > n else 0.0, SIGMA_FLOOR ** 2)
-    _, sv, vt = np.linalg.svd(jac, full_matrices=False)
+    _, sv, vt = np.linalg.svd(jac, full_matrices=m < n)  # fewer points than unknowns: vt spans the null space too
     if not sv.size or sv[0] <= 0:
         return np.eye(n), np.full(n, np.inf)
-    keep = sv > 1e-8 * sv[0]
+    keep = np.zeros(len(vt), dtype=bool)
+    keep[:sv.size] = sv > 1e-8 * sv[0]
+    sv = np.concatenate([sv, np.ones(len(vt) - sv.size)])
     cov = (vt[keep].T / sv[keep] ** 2) @ vt[keep]
     d = np.sqrt(np.clip(np.diag(cov), 1e-300, None))
     correlation = cov / np.outer(d, d)

@@ -228,3 +228,15 @@ def test_fv_fit_intervals_with_more_unknowns_than_points_flag_the_null_space():
     jac = rng.normal(size=(8, 3))  # well posed: unchanged, finite
     _, se = _uncertainty(jac, np.ones(3), 0.1)
     assert np.all(np.isfinite(se))
+
+
+def test_a_long_option_value_is_not_taken_for_a_file_name(tmp_path, capsys):
+    """Every string option was tried as an input file for the manifest: a --free list over 255
+    characters (ten paths with bounds) raised OSError 'File name too long' (traceback, exit 1)."""
+    dyno = Path(__file__).resolve().parent / "data" / "dyno" / "t1_1_1_18_18_s1_n10_100psi.csv"
+    free = ",".join(f"damper.valves.piston_rebound.no_such_field_{i}:1e-7:5e-5" for i in range(6))
+    assert len(free) > 255
+    code = main(["fv", "--measurement", str(dyno), "--fit", "--free", free, "--out", str(tmp_path / "o"),
+                 "--no-figures", "--no-progress"])
+    assert code == 2
+    assert "no_such_field_0" in capsys.readouterr().err

@@ -104,10 +104,16 @@ def _input_paths(args: argparse.Namespace) -> list[str]:
     """Every option value that names an existing file (inputs may lie in the output folder)."""
     from pathlib import Path
 
+    def is_file(item: str) -> bool:
+        try:
+            return Path(item).is_file()
+        except (OSError, ValueError):  # not a file name: too long, a NUL byte
+            return False
+
     values = []
     for value in vars(args).values():
         for item in value if isinstance(value, list) else [value]:
-            if isinstance(item, str) and item and Path(item).is_file():
+            if isinstance(item, str) and item and is_file(item):
                 values.append(item)
     return values
 

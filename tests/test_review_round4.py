@@ -240,3 +240,13 @@ def test_a_long_option_value_is_not_taken_for_a_file_name(tmp_path, capsys):
                  "--no-figures", "--no-progress"])
     assert code == 2
     assert "no_such_field_0" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("args", [["fv", "--programme", "a" * 300], ["fv", "--measurement", "a" * 300],
+                                  ["calibrate", "--problem", "a" * 300 + ".toml"],
+                                  ["diagnose", "--golden", "a" * 300, "--part", "b"]])
+def test_a_file_name_too_long_is_a_clean_input_error(tmp_path, capsys, args):
+    """Readers ask Path.is_file(), which raises OSError ENAMETOOLONG past 255 bytes (traceback, exit 1)."""
+    assert main([*args, "--out", str(tmp_path / "o"), "--no-figures"]) == 2
+    err = capsys.readouterr().err
+    assert "too long" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1

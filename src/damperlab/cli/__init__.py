@@ -93,6 +93,15 @@ def main(argv: list[str] | None = None) -> int:
     except SimulationError as exc:
         print(f"damperlab {args.command}: simulation failed: {exc}", file=sys.stderr)
         return 1
+    except OSError as exc:
+        import errno
+
+        if exc.errno != errno.ENAMETOOLONG:
+            raise
+        name = str(exc.filename or "")
+        print(f"damperlab {args.command}: error: file name too long ({len(name)} characters): "
+              f"{name[:60]}...", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f"damperlab {args.command}: interrupted", file=sys.stderr)
         return 130

@@ -26,7 +26,9 @@ interval is mapped back to the parameter's unit and **clipped to the bounds** (n
 estimate within 1e-3 of its range from a bound is flagged ``at_bound``: there the linearised
 interval means little. Directions in which J is singular give infinite standard errors (the
 interval is then the whole bound range). Coverage measured on the virtual rig is in
-``tests/test_calibration_trust.py`` and ``benchmarks/calibrate.py --coverage``.
+``tests/test_calibration_trust.py``, ``benchmarks/calibrate.py --coverage`` and
+``benchmarks/calibrate_multi.py --coverage``; that the bootstrap's draws have the scatter of
+a measurement's own noise residual, in ``tests/test_coverage_multi.py``.
 
 None of these helps when the model is wrong: check the lack-of-fit verdict
 (:mod:`damperlab.calibration.lackoffit`) first.

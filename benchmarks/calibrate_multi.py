@@ -122,6 +122,67 @@ def coverage(seeds: int, duration: float = 2.0, workers: int | None = 2, from_tr
     print(f"{seeds} seeds in {time.perf_counter() - t0:.0f} s")
     return summary
 
+def linearised(seeds: int, duration: float = 2.0, noise_scale: float = 1.0, draws: int = 2000) -> None:
+    """Linearised coverage without fits: the step δu = −J⁺ε(truth) over ``seeds`` noise records.
+
+    At the truth: the stacked Jacobian (central differences, step 0.01 in unit coordinates),
+    the noise-free records of both random tests, and, per seed, fresh sensor noise
+    (``noise_scale`` × the case's rms; the noise floors scaled alike) and F–v force noise give
+    the residual ε the measurement would have, and the Gauss–Newton step from the truth. Its
+    spread over the seeds against the bootstrap's standard error (``draws`` noise records, as
+    :func:`damperlab.calibration.multicheck.analyse` makes them) is the intervals' own
+    calibration, free of the optimiser's and the nonlinearity's share; printed per parameter,
+    with the share of seeds whose ±1.96 se interval holds the truth.
+    """
+    import dataclasses
+
+    from damperlab.calibration.lackoffit import noise_bootstrap
+    from damperlab.calibration.multitest import MultiProblem
+    from damperlab.spectra import log_psd, welch_psd
+
+    t0 = time.perf_counter()
+    tests, prior = make_tests(duration, 0)
+    tests = [dataclasses.replace(t, noise_floor=t.noise_floor * noise_scale ** 2) if t.kind == "random" else t
+             for t in tests]
+    problem = MultiProblem(tests, prior, [f"{SCALE}:0.5:2", f"{SHARE}:0:1"])
+    u0 = problem.to_unit([TRUE[SCALE], TRUE[SHARE]])
+    out0, extras = problem.model(problem.updates(u0), full=True)
+    step, columns = 1e-2, []
+    for i in range(len(u0)):
+        e = np.zeros(len(u0))
+        e[i] = step
+        columns.append(-(problem.model(problem.updates(u0 + e)) - problem.model(problem.updates(u0 - e))) / (2 * step))
+    pinv = np.linalg.pinv(np.column_stack(columns))
+    span = np.array([u.span for u in problem.unknowns])
+    truth = dl.replace(prior, TRUE)
+    rng = np.random.default_rng(7)
+    eps = np.zeros((seeds, problem.n_residuals))
+    boot = np.zeros((draws, problem.n_residuals))
+    for k, b in enumerate(problem.blocks):
+        if b.kind != "random":  # F–v residuals at the truth are the force noise in units of σ
+            eps[:, b.rows] = b.factor * rng.standard_normal((seeds, b.rows.stop - b.rows.start))
+            boot[:, b.rows] = b.factor * rng.standard_normal((draws, b.rows.stop - b.rows.start))
+            continue
+        p, rms = b.problem, float(np.sqrt(b.test.noise_floor * b.problem.model.rate / 2.0))
+        drive = dl.RandomDrive(duration=duration, seed=1 + k, rms=(0.001, 0.003)[k])
+        clean = np.asarray(synthesize(dl.replace(truth, b.test.set), drive)["rod_acceleration"], dtype=float)
+        clean = clean[:p.n_samples]
+        model_log = out0[b.rows] / b.factor
+        for s in range(seeds):
+            _, psd = welch_psd((clean + rms * rng.standard_normal(clean.size))[p.model.first_sample:],
+                               p.model.rate, **p.welch)
+            eps[s, b.rows] = b.factor * (log_psd(psd[p.model.bins]) - model_log)
+        boot[:, b.rows] = b.factor * noise_bootstrap(p.model, extras[k], p.model.noise_floor, draws, 11 + k)
+    step_t = -(eps @ pinv.T) * span
+    se = np.std(boot @ pinv.T * span, axis=0, ddof=1)
+    print(f"linearised, {seeds} noise seeds, noise x{noise_scale:g}, bootstrap of {draws} draws "
+          f"({time.perf_counter() - t0:.0f} s):")
+    for i, name in enumerate(problem.paths):
+        ratio = np.std(step_t[:, i], ddof=1) / se[i]
+        inside = np.mean(np.abs(step_t[:, i]) <= 1.96 * se[i])
+        print(f"  {name}: spread / bootstrap se {ratio:.3f} (±{ratio * np.sqrt(0.5 / seeds + 0.5 / draws):.3f}), "
+              f"mean step {np.mean(step_t[:, i]) / se[i]:+.3f} se, inside ±1.96 se {inside:.1%}")
+
 
 def main() -> None:
     import argparse
@@ -132,10 +193,14 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=1, help="seeds of the printed case (without --coverage)")
     parser.add_argument("--workers", type=int, default=2, help="Jacobian processes")
     parser.add_argument("--from-truth", action="store_true", help="start at the truth (not the prior 1.0, 0.3)")
+    parser.add_argument("--linearised", type=int, metavar="N", help="linearised coverage over N noise seeds (no fits)")
+    parser.add_argument("--noise-scale", type=float, default=1.0, help="sensor noise x this (--linearised)")
     parser.add_argument("--first-seed", type=int, default=0, help="first noise seed (--coverage)")
     parser.add_argument("--out", help="JSON file of the per-seed rows (--coverage)")
     args = parser.parse_args()
-    if args.coverage:
+    if args.linearised:
+        linearised(args.linearised, args.duration, args.noise_scale)
+    elif args.coverage:
         coverage(args.coverage, args.duration, args.workers, args.from_truth, args.out, args.first_seed)
     else:
         multi_case(args.duration, args.repeats, args.workers)

@@ -62,9 +62,17 @@ def test_stack_adds_leaves_and_scales_as_thickness_cubed():
     k1 = annular_plate_stiffness(0.004, 0.010, 2e-4, E, NU)
     assert stack_stiffness(0.004, 0.010, (0.022,) * 3, (2e-4,) * 3, E, NU) == pytest.approx(3 * k1)
     assert stack_stiffness(0.004, 0.010, (0.022,), (4e-4,), E, NU) == pytest.approx(8 * k1)
-    # a backing shim inside the seat radius is referred to the seat by the lever ratio
-    k_small = annular_plate_stiffness(0.004, 0.008, 2e-4, E, NU) * (4 / 6) ** 2
-    assert stack_stiffness(0.004, 0.010, (0.016,), (2e-4,), E, NU) == pytest.approx(k_small)
+    # a backing shim inside the seat radius supports the face shim at its edge (two cantilevers in
+    # contact, R = P(3L − l)/(4l) for equal leaves): k/k_face = 1/(3(1/3 − (3 − λ)²λ/24)), λ = l/L,
+    # checked near the strip limit (b/a = 0.99) where plate and beam agree to 0.5 %
+    clamp, seat = 0.0099, 0.010
+    face = stack_stiffness(clamp, seat, (0.020,), (2e-4,), E, NU)
+    for lam in (0.001, 0.25, 0.5, 0.75, 0.999):
+        both = stack_stiffness(clamp, seat, (0.020, 2 * (clamp + lam * (seat - clamp))), (2e-4,) * 2, E, NU)
+        assert both / face == pytest.approx(1 / (3 * (1 / 3 - (3 - lam) ** 2 * lam / 24)), rel=0.01)
+    # a pyramid stiffens with each leaf, by less than the leaf would alone at the seat
+    k = [stack_stiffness(0.004, 0.010, (0.022, 0.018, 0.014)[:n], (2e-4,) * n, E, NU) for n in (1, 2, 3)]
+    assert k[0] < k[1] < k[2] < 3 * k[0]
 
 
 def test_flow_by_hand_below_cracking_only_the_bleed_flows():
@@ -209,6 +217,7 @@ shim_thicknesses = { value = [0.2, 0.2, 0.15], unit = "mm", source = "stack card
     ({"shim_thicknesses": (2e-4,)}, "shim_diameters has 3 shims"),
     ({"clamp_radius": 0.012}, "clamp_radius"),
     ({"shim_diameters": (0.022, 0.022, 0.006)}, r"shim_diameters\[2\]"),
+    ({"shim_diameters": (0.018, 0.018, 0.016)}, "must cover the seat"),
     ({"shim_diameters": (), "shim_thicknesses": ()}, "needs shims or a spring"),
     ({"port_area": -1.0}, "port_area"),
     ({"shim_thicknesses": (2e-4, "x", 2e-4)}, r"shim_thicknesses\[1\]"),

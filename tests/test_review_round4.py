@@ -177,10 +177,7 @@ def test_mutated_disc_valve_files_load_cleanly_and_tabulate(tmp_path):
 
 # --------------------------------------------------------------------------- open: the stack's lever rule
 
-@pytest.mark.xfail(strict=True, reason="open (review round 4): the lever-ratio rule for a backing shim smaller than "
-                   "the seat treats the face shim as a rigid lever; beam theory of two cantilevers in contact at the "
-                   "backing shim's edge gives a far smaller stiffening, and the rule diverges as the backing shim's "
-                   "edge nears the clamp (a replacement needs a contact model of the stack)")
+# found by review round 4 (the lever-ratio rule gave 3.0 and ~1000); fixed by the contact model of the stack
 @pytest.mark.parametrize("backing_span, beam_ratio", [(0.5, 1.641), (0.001, 1.001)])
 def test_a_short_backing_shim_stiffens_the_stack_as_beam_theory_says(backing_span, beam_ratio):
     """Near-strip annulus (b/a = 0.99, plate/strip 0.995): face shim to the seat, a backing shim of the

@@ -310,6 +310,9 @@ class DiscValve(Section):
             if not 0.5 * d > self.clamp_radius:
                 raise ParameterError(f"shim_diameters[{i}] = {d!r} m: a shim must reach beyond the clamp radius "
                                      f"{self.clamp_radius!r} m")
+        if shims[0] and not 0.5 * max(shims[0]) >= self.seat_radius:
+            raise ParameterError(f"shim_diameters: the largest shim ({max(shims[0])!r} m) must cover the seat "
+                                 f"(diameter {2 * self.seat_radius!r} m): the face shim closes the ports")
         if not shims[0] and self.spring_stiffness <= 0.0:
             raise ParameterError("spring_stiffness = 0 and no shims: the disc needs shims or a spring to close it")
 

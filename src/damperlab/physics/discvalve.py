@@ -26,9 +26,9 @@ Plates and Shells*, 2nd ed. 1959, §§ 15-18) with w(β) = w'(β) = 0 (β = b/a)
 moment at ρ = 1 and the shear carrying F (C4 = F·a²/(8πD), D = E·t³/(12(1 − ν²))) gives the
 edge deflection and k = F/Δw in closed form (:func:`annular_plate_stiffness`; it tends to the
 cantilever-strip value 3D·2πa/(a − b)³ as β → 1, tested). Leaves of a stack bend together
-without friction, so their stiffnesses add [S: the usual stack rule, e.g. Talbott & Starkey,
-SAE 2002-01-0282]; a shim smaller than the seat radius carries the face shim at its own edge
-and is referred to the seat radius by the lever ratio ((a_i − b)/(r_seat − b))² [J].
+without friction, so leaves of equal span add [S: the usual stack rule, e.g. Talbott & Starkey,
+SAE 2002-01-0282]; a smaller backing leaf supports the one above it at its edge, by contact
+forces from cantilever influence coefficients (:func:`stack_stiffness`) [J].
 """
 
 from __future__ import annotations
@@ -86,16 +86,56 @@ def _deflection_exact(b: float, a: float, nu: float) -> float:
 
 
 def stack_stiffness(clamp_radius, seat_radius, shim_diameters, shim_thicknesses, youngs_modulus, poisson_ratio):
-    """Stiffness [N/m] of a shim stack at the seat radius: leaves in parallel, small leaves by lever ratio."""
-    k = 0.0
-    span = seat_radius - clamp_radius
+    """Stiffness [N/m] of a shim stack against a ring load at the seat radius.
+
+    Leaves reaching the seat carry the load together (in parallel); a smaller backing leaf
+    supports the leaf above it at its own edge. Each leaf is a cantilever of span
+    L = min(a, r_seat) − b whose tip stiffness is the annular plate's
+    (:func:`annular_plate_stiffness`); load passes between leaves by the contact forces at the
+    backing leaves' edges, solved with cantilever influence coefficients
+    c(x, s) = x²(3s − x)/(6EI) (x ≤ s) scaled to that tip stiffness [J: plate stiffness per
+    leaf, beam load transfer]. Leaves are taken in contact without gaps or friction. Two equal
+    leaves add; a backing leaf of half the span and equal thickness adds 0.64 of the face's
+    stiffness, and one whose edge nears the clamp adds nothing (tested).
+    """
+    b, r_s = float(clamp_radius), float(seat_radius)
+    rigidity: dict[float, float] = {}  # span -> EI [N m^2] of the leaves of that span
     for diameter, thickness in zip(shim_diameters, shim_thicknesses):
-        edge = min(0.5 * diameter, seat_radius)
-        if edge <= clamp_radius:
+        edge = min(0.5 * float(diameter), r_s)
+        if edge <= b:
             continue  # a clamp washer: no free span
-        lever = (edge - clamp_radius) / span
-        k += annular_plate_stiffness(clamp_radius, edge, thickness, youngs_modulus, poisson_ratio) * lever * lever
-    return k
+        span = edge - b
+        k = annular_plate_stiffness(b, edge, thickness, youngs_modulus, poisson_ratio)
+        rigidity[span] = rigidity.get(span, 0.0) + k * span ** 3 / 3.0
+    if not rigidity:
+        return 0.0
+    spans = sorted(rigidity, reverse=True)  # the face (longest) first; it reaches the seat (DiscValve checks)
+    ei = [rigidity[s] for s in spans]
+    load = r_s - b
+
+    def c(j, x, s):  # deflection of leaf j at x under a unit force at s
+        lo, hi = min(x, s), max(x, s)
+        return lo * lo * (3.0 * hi - lo) / (6.0 * ei[j])
+
+    # unknown contact forces R_1 … R_{m-1} at the backing edges; leaf j−1 and leaf j deflect alike there
+    m = len(spans)
+    if m == 1:
+        return 1.0 / c(0, load, load)
+    A = np.zeros((m - 1, m - 1))
+    rhs = np.zeros(m - 1)
+    for row, j in enumerate(range(1, m)):
+        x = spans[j]
+        # leaf j−1 at x: its load (P = 1 at the seat for the face, else R_{j−1}) minus R_j, minus R_{j−1}'s ...
+        if j == 1:
+            rhs[row] -= c(0, x, load)
+        else:
+            A[row, j - 2] += c(j - 1, x, spans[j - 1])
+        A[row, j - 1] -= c(j - 1, x, x) + c(j, x, x)
+        if j + 1 < m:
+            A[row, j] += c(j, x, spans[j + 1])
+    forces = np.linalg.solve(A, rhs)
+    tip = c(0, load, load) - forces[0] * c(0, load, spans[1])
+    return 1.0 / tip
 
 
 def disc_lift(delta_p, pressure_area, preload_force, stiffness, max_lift):

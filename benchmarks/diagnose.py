@@ -95,6 +95,9 @@ def coverage(seeds: int, duration: float, candidates: list[str], with_fv: bool, 
             if z.size:
                 print(f"  {plain(path)} {key}: mean {np.mean(z):+.2f}, rms {np.sqrt(np.mean(z ** 2)):.2f}, "
                       f"|z| > 1.96: {np.count_nonzero(np.abs(z) > 1.96)}/{z.size}")
+    pooled = np.array([v["z_change"] for r in rows for v in r["candidates"].values() if v["identifiable"]])
+    print(f"  pooled over the identifiable changes: d/se rms {np.sqrt(np.mean(pooled ** 2)):.2f} over {pooled.size}, "
+          f"|d/se| > 1.96: {np.count_nonzero(np.abs(pooled) > 1.96)}")
     print(f"{seeds} seeds in {time.perf_counter() - began:.0f} s")
 
 

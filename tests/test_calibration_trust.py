@@ -22,7 +22,7 @@ from damperlab.cli import main as cli_main
 from damperlab.cli import synthesize as synthesize_cli
 from damperlab.errors import InputError
 from damperlab.measurement import Measurement
-from damperlab.spectra import welch_psd, white_noise_psd
+from damperlab.spectra import log_psd, welch_psd, white_noise_psd
 from damperlab.synthesize import synthesize, write_measurement
 
 C_TM, CD, ZETA, LEAK = ("damper.topmount.damping", "rig.servo_valve.discharge_coefficient",
@@ -84,7 +84,9 @@ def test_lack_of_fit_rarely_fires_on_noise_alone(prior):
     rng = np.random.default_rng(5)
     alarms, ratios = 0, []
     for seed in range(20):
-        r = problem.model.log_psd_of(a + NOISE * rng.standard_normal(a.size)) - model_log
+        noisy = a + NOISE * rng.standard_normal(a.size)  # treated as a measurement: no noise floor added
+        _, psd = welch_psd(noisy[problem.model.first_sample:], problem.model.rate, **problem.welch)
+        r = log_psd(psd[problem.model.bins]) - model_log
         boot = noise_bootstrap(problem.model, a, problem.model.noise_floor, draws=200, seed=100 + seed)
         verdict = lack_of_fit(r, J, n_samples=used, welch=problem.welch, bootstrap=boot)
         alarms += verdict["verdict"] == "model discrepancy"

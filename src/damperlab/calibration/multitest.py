@@ -6,9 +6,8 @@ Each :class:`CalibrationTest` contributes its own residual vector r_t:
     Eq. 19 (log10 measured minus log10 model rod-acceleration PSD over the test's band) of the
     replayed measurement, exactly as :class:`~damperlab.calibration.problem.CalibrationProblem`.
     Noise scale s_t: with the sensor's noise floor given, the rms scatter of the log10 PSD
-    that fresh noise of that floor leaves on the measured signal (64 records,
-    :func:`~damperlab.calibration.lackoffit.noise_bootstrap`; where noise dominates a bin
-    this is up to √2 too large, as the measured record already holds noise); without it
+    that fresh noise of that floor leaves on the model's signal, each draw made like a
+    measurement (64 records, :func:`~damperlab.calibration.lackoffit.noise_bootstrap`); without it
     √ψ′(K_eff)/ln 10, the largest scatter that additive noise can leave in a log10 Welch bin
     of this record (:func:`~damperlab.calibration.lackoffit.log10_variance_bound`).
 ``fv``

@@ -11,12 +11,12 @@ import numpy as np
 from ..errors import InputError, SimulationError
 from ..measurement import Measurement, read_measurement
 from ..parameters import Parameters
-from .optimisers import METHODS, MethodRun, start_points
-from .solve import solve
+from .optimisers import MethodRun, start_points
+from .solve import check_options, solve
 from .problem import CalibrationProblem, pearson
 from .result import CalibrationResult
 from .lackoffit import BOOTSTRAP_DRAWS, bin_correlation, lack_of_fit, noise_bootstrap
-from .uncertainty import COVARIANCES, MIN_EFFECT, parameter_uncertainty
+from .uncertainty import MIN_EFFECT, parameter_uncertainty
 
 
 def calibrate(measurement, parameters: Parameters | None = None, free=None, method: str = "lm",
@@ -122,18 +122,9 @@ def calibrate(measurement, parameters: Parameters | None = None, free=None, meth
     uses no Jacobian, first needs n + 1 more for the forward one it is checked against), and
     two more the time series at the start and at the estimate.
     """
-    if method not in (*METHODS, "compare"):
-        raise InputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)} or compare")
-    if covariance not in COVARIANCES:
-        raise InputError(f"covariance must be one of {', '.join(COVARIANCES)}, got {covariance!r}")
-    if not 0 < level < 1:
-        raise InputError(f"confidence level must lie in (0, 1), got {level!r}")
+    check_options(method, covariance, level, uncertainty_step, bootstrap_draws)
     if covariance == "bootstrap" and not noise_floor:
         raise InputError("covariance 'bootstrap' needs the sensor's noise floor (noise_floor, --noise-rms)")
-    if not 0 < uncertainty_step <= 0.1:
-        raise InputError(f"uncertainty_step must lie in (0, 0.1] (unit coordinates), got {uncertainty_step!r}")
-    if isinstance(bootstrap_draws, bool) or not isinstance(bootstrap_draws, (int, np.integer)) or bootstrap_draws < 20:
-        raise InputError(f"bootstrap_draws must be an integer >= 20, got {bootstrap_draws!r}")
     if not isinstance(measurement, Measurement):
         measurement = read_measurement(measurement)
     problem = CalibrationProblem(measurement, parameters, free, band=band, discard=discard, fade_in=fade_in,

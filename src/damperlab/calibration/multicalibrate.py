@@ -19,9 +19,9 @@ from .lackoffit import BOOTSTRAP_DRAWS
 from .multicheck import analyse
 from .multiresult import MultiCalibrationResult
 from .multitest import CalibrationTest, MultiProblem
-from .optimisers import METHODS, start_points
-from .solve import solve
-from .uncertainty import COVARIANCES, MIN_EFFECT
+from .optimisers import start_points
+from .solve import check_options, solve
+from .uncertainty import MIN_EFFECT
 
 
 def calibrate_tests(tests: Sequence[CalibrationTest], parameters: Parameters | None = None, free=None,
@@ -89,16 +89,7 @@ def calibrate_tests(tests: Sequence[CalibrationTest], parameters: Parameters | N
     SimulationError
         If the model fails at the start or where a Jacobian is needed.
     """
-    if method not in (*METHODS, "compare"):
-        raise InputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)} or compare")
-    if covariance not in COVARIANCES:
-        raise InputError(f"covariance must be one of {', '.join(COVARIANCES)}, got {covariance!r}")
-    if not 0 < level < 1:
-        raise InputError(f"confidence level must lie in (0, 1), got {level!r}")
-    if not 0 < uncertainty_step <= 0.1:
-        raise InputError(f"uncertainty_step must lie in (0, 0.1] (unit coordinates), got {uncertainty_step!r}")
-    if isinstance(bootstrap_draws, bool) or not isinstance(bootstrap_draws, (int, np.integer)) or bootstrap_draws < 20:
-        raise InputError(f"bootstrap_draws must be an integer >= 20, got {bootstrap_draws!r}")
+    check_options(method, covariance, level, uncertainty_step, bootstrap_draws)
     problem = MultiProblem(tests, parameters, free, per_test, substeps=substeps, newton_tol=newton_tol)
     missing = [b.name for b in problem.blocks  # tests without a noise model (a sine test always has one)
                if (b.test.noise_floor == 0 if b.kind == "random" else b.kind == "fv" and b.test.force_noise is None)]

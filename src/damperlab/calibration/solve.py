@@ -14,9 +14,24 @@ from typing import Any
 import numpy as np
 
 from .._progress import calibration_progress
-from ..errors import SimulationError
+from ..errors import InputError, SimulationError
 from .evaluation import Evaluator, ModelPool, central_jacobian
-from .optimisers import MethodRun, compare, run_method, run_to_stationary
+from .optimisers import METHODS, MethodRun, compare, run_method, run_to_stationary
+from .uncertainty import COVARIANCES
+
+
+def check_options(method: str, covariance: str, level: float, uncertainty_step: float, bootstrap_draws) -> None:
+    """InputError for a calibration option out of its domain (one-test and multi-test alike)."""
+    if method not in (*METHODS, "compare"):
+        raise InputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)} or compare")
+    if covariance not in COVARIANCES:
+        raise InputError(f"covariance must be one of {', '.join(COVARIANCES)}, got {covariance!r}")
+    if not 0 < level < 1:
+        raise InputError(f"confidence level must lie in (0, 1), got {level!r}")
+    if not 0 < uncertainty_step <= 0.1:
+        raise InputError(f"uncertainty_step must lie in (0, 0.1] (unit coordinates), got {uncertainty_step!r}")
+    if isinstance(bootstrap_draws, bool) or not isinstance(bootstrap_draws, (int, np.integer)) or bootstrap_draws < 20:
+        raise InputError(f"bootstrap_draws must be an integer >= 20, got {bootstrap_draws!r}")
 
 
 @dataclass

@@ -144,3 +144,17 @@ def test_sensitivity_samples_option(tmp_path, capsys):
     import json
     data = json.loads((out / "sensitivity.json").read_text())
     assert data["runs"] == 4 * (8 + 2)  # N (k + 2) for the 8 global factors
+
+
+@pytest.mark.parametrize("value", ["-1", "4294967296", "1.5"])
+def test_every_seed_option_refuses_what_the_generators_cannot_take_naming_it(value, capsys):
+    """review7: ``friction --seed -1 --noise-rms 0.5`` (and synthesize, optimize) ended in numpy's ValueError
+    traceback; every command's --seed now takes 0 to 2**32 - 1 and argparse refuses the rest (exit 2)."""
+    seeded = {name: p for name, p in subparsers().items() if "--seed" in options(p)}
+    assert {"friction", "synthesize", "optimize", "calibrate"} <= set(seeded)
+    for name, parser in seeded.items():
+        assert parser.parse_args(["--seed", "7"]).seed == 7
+        with pytest.raises(SystemExit) as exit_:
+            parser.parse_args(["--seed", value])
+        assert exit_.value.code == 2
+        assert f"argument --seed: {value!r}" in capsys.readouterr().err, name

@@ -105,6 +105,18 @@ def figures_available() -> bool:
         return False
 
 
+def seed(text: str) -> int:
+    """A ``--seed`` option's value: a whole number from 0 to 2**32 - 1 (numpy's generators take no negative seed,
+    scipy's search none from 2**32); argparse refuses anything else, naming the option (exit 2)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if not 0 <= value < 2 ** 32:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number from 0 to {2 ** 32 - 1}")
+    return value
+
+
 def parse_band(text: str, option: str = "--band", weight: bool = True) -> tuple[float, float, float]:
     """``LOW:HIGH[:WEIGHT]`` [Hz] as (low, high, weight); weight 1 when not given."""
     parts = text.split(":")

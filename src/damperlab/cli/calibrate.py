@@ -27,7 +27,7 @@ from ..calibration.uncertainty import COVARIANCES
 from ..errors import InputError
 from ..parameters.provenance import with_run
 from ..spectra import white_noise_psd
-from ._common import warn
+from ._common import seed, warn
 from ._common import (add_measurement_options, add_output_options, add_parameter_options, output_dir,
                       parameters_from_args, parse_band, read_measurement_from_args, replayed_channel)
 from .synthesize import parse_assignments
@@ -78,7 +78,7 @@ def register(subparsers) -> None:
                         help="start value of a free parameter (default: the parameter set's value)")
     parser.add_argument("--multistart", type=int, default=1, metavar="N",
                         help="number of starts (the first is the given start, the others a Latin hypercube)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the multi-start sample")
+    parser.add_argument("--seed", type=seed, default=0, help="seed of the multi-start sample")
     parser.add_argument("--band", nargs="+", default=["0:500"], metavar="LOW:HIGH",
                         help="frequency band of the residual [Hz] (the old form '--band LOW HIGH' still works)")
     parser.add_argument("--discard", type=float, default=0.5, metavar="S",

@@ -30,7 +30,7 @@ from ..units import factor
 from ..parameters.quantities import quantity_from_text
 from ..parameters import save_parameters
 from ._common import (add_measurement_options, add_output_options, add_parameter_options, output_dir,
-                      parameters_from_args, read_measurement_from_args, warn, write_json)
+                      parameters_from_args, read_measurement_from_args, seed, warn, write_json)
 
 
 def register(sub) -> None:
@@ -46,7 +46,7 @@ def register(sub) -> None:
     parser.add_argument("--cycles", type=int, default=2, help="cycles of the test sine (default 2)")
     parser.add_argument("--noise-rms", type=float, default=0.0, metavar="RMS",
                         help="load-cell noise rms added to the model's test [N] (default 0)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of that noise (default 0)")
+    parser.add_argument("--seed", type=seed, default=0, help="seed of that noise (default 0)")
     parser.add_argument("--level", type=float, default=0.95, help="confidence level of the intervals (default 0.95)")
     parser.add_argument("--charges", metavar="P1,P2,...", help="gas charges (absolute; Pa, or with a unit, e.g. "
                                                                "2bar,5bar,12bar): run the model's test at each, or "

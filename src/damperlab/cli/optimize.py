@@ -15,7 +15,7 @@ from ..parameters.provenance import with_run
 from ..simulation import simulate
 from .._files import save_figure
 from ._common import (add_output_options, add_parameter_options, output_dir, parameters_from_args, parse_band,
-                      write_json)
+                      seed, write_json)
 
 
 def register(sub) -> None:
@@ -31,7 +31,7 @@ def register(sub) -> None:
     parser.add_argument("--tolerance", type=float, default=0.10, help="relative F-v tolerance (default 0.10)")
     parser.add_argument("--population", type=int, default=4, help="population per factor (default 4)")
     parser.add_argument("--iterations", type=int, default=6, help="generations (default 6)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the search (default 0)")
+    parser.add_argument("--seed", type=seed, default=0, help="seed of the search (default 0)")
     parser.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler tcp://host:port or local:N")
     parser.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: all cores)")
     add_output_options(parser, "optimize")

@@ -14,7 +14,7 @@ from ..drives import RandomDrive
 from ..errors import InputError
 from ..parameters.provenance import set_from_command_line
 from ..synthesize import DISCREPANCIES, synthesize, write_measurement
-from ._common import add_output_options, add_parameter_options, output_dir, parameters_from_args, progress_bar
+from ._common import add_output_options, add_parameter_options, output_dir, parameters_from_args, progress_bar, seed
 
 
 def register(subparsers) -> None:
@@ -31,7 +31,7 @@ def register(subparsers) -> None:
                              "(--noise: deprecated spelling)")
     parser.add_argument("--discrepancy", choices=sorted(DISCREPANCIES),
                         help="model discrepancy of the virtual rig (see damperlab.synthesize)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
+    parser.add_argument("--seed", type=seed, default=0, help="seed of the sensor noise")
     add_parameter_options(parser)
     parser.set_defaults(func=run)
 

@@ -41,3 +41,28 @@ def test_a_bristle_damping_folder_shows_its_fitted_values(tmp_path):
     assert "bristle_damping" in page and "2346" in page and "Records of the bristle damping fit" in page
     assert "small sine" in page and "seal pressure fit over" not in page
 
+
+
+def test_a_fit_with_the_seal_swing_says_so(tmp_path):
+    """review7: a ``--seal-swing`` fit (another loop model, other values: F_S/F_C −0.258 → −0.022 % on the noise-free
+    record) was reported under the same title as one without; its table and run line now say the swing was modelled."""
+    import dataclasses
+
+    import numpy as np
+
+    from damperlab.fv.friction_damping import NAMES, BristleDampingFit
+
+    values = np.array([40.0, 1.2, 0.004, 2.0e5, 2345.6])
+    fit = BristleDampingFit(NAMES, values, 0.01 * values, np.column_stack([0.98 * values, 1.02 * values]), 0.95,
+                            np.array([3.1e5, 3.1e5]), np.array([45.0, 45.0]), np.zeros((2, 6)),
+                            np.array([0.5, 0.51]), 4000, True, "converged")
+    pages = {}
+    for swing in (False, True):
+        out = tmp_path / f"bd{swing}"
+        out.mkdir()
+        data = dataclasses.replace(fit, seal_swing=swing).as_dict()
+        assert data["seal_swing"] is swing
+        (out / "friction.json").write_text(json.dumps({"test": {"programme": "bristle-damping"},
+                                                       "bristle_damping_fit": data, "warnings": []}))
+        pages[swing] = build_report([out], tmp_path / f"r{swing}.html").read_text()
+    assert "pressure swing modelled" in pages[True] and "pressure swing modelled" not in pages[False]

@@ -51,11 +51,13 @@ def friction_section(folders: Sequence[OutputFolder], story: Story) -> Section:
         what = ("bristle damping fit over the slow sine and the small sine" if damping else
                 f"seal pressure fit over {len(records)} gas charges" if records else "friction loop fit")
         fitted_by = "bristle damping" if damping else "seal pressure"
+        if fit.get("seal_swing"):  # --seal-swing: another loop model, other values (docs/model.md, "Friction")
+            what += ", the seal's pressure swing modelled"
         story.run("friction", f.label, f"{what}, {fit.get('samples', 0)} samples", ident)
         if not fit.get("success", True):
             story.verdict("friction", "warn", f"{f.label}: the fit did not converge ({fit.get('message', '')}); its "
                           "values are the last iterate", ident)
-        blocks = [Table.of(f"Fitted values ({f.label}): {100 * level:.0f} % intervals",
+        blocks = [Table.of(f"Fitted values ({f.label}, {what}): {100 * level:.0f} % intervals",
                            ["parameter", "unit", "value", "standard error", "interval low", "interval high"], rows,
                            note=fit.get("message", ""))]
         if records:

@@ -36,7 +36,7 @@ LuGre friction, or with gas release on, while the model has tanh friction and ga
 the default candidates and the whole screen: each must end "UNEXPLAINED".
 
 Run: ``.venv/bin/python benchmarks/diagnose.py [--duration S] [--fv] [--coverage N [--candidates A,B,..]]
-[--screen N [--unchanged K] [--first-seed S]] [--unexplained]`` (a script, not a test).
+[--screen N [--unchanged K] [--first-seed S] [--cases LIST]] [--unexplained]`` (a script, not a test).
 """
 
 from __future__ import annotations
@@ -209,8 +209,9 @@ def scatter_truth(golden_params, scatter: float, rng) -> dict:
 
 def screen_parts(parts: int, unchanged: int, duration: float, first_seed: int = 0, out: str | None = None,
                  workers: int | None = 2, auto: bool = False, scatter: float = 0.0, min_change: float = 0.0,
-                 reference: float | None = None) -> None:
-    """Screen-and-confirm over changed and unchanged parts (see the module notes)."""
+                 reference: float | None = None, cases: list[int] | None = None) -> None:
+    """Screen-and-confirm over changed and unchanged parts (see the module notes); ``cases``: only
+    these changed cases (each case's part depends on its number alone), then ``unchanged`` parts."""
     import json
     import math
 
@@ -225,9 +226,12 @@ def screen_parts(parts: int, unchanged: int, duration: float, first_seed: int = 
           f"the one-parameter test at the simultaneous 95 % level over {searched} has 90 % power there", flush=True)
     golden = measure(golden_params, 5000, False)
     rows, began, earlier = [], time.perf_counter(), None
-    for case in range(first_seed, first_seed + parts + unchanged):
+    if cases is None:
+        cases = list(range(first_seed, first_seed + parts))
+    cases = [*cases, *range(first_seed + parts, first_seed + parts + unchanged)]
+    for k, case in enumerate(cases):
         rng = np.random.default_rng(case)
-        truth, changed = {}, case - first_seed < parts
+        truth, changed = {}, k < len(cases) - unchanged
         if changed:
             for path in rng.choice(SCREEN_POOL, size=1 + int(rng.random() < 0.5), replace=False):
                 size = rng.uniform(0.08, 0.20) * rng.choice([-1.0, 1.0])
@@ -409,6 +413,15 @@ def unexplained(duration: float, workers: int | None = 2) -> None:
     print(f"parts no screened parameter describes that end UNEXPLAINED: {ok}/{len(UNEXPLAINED)}")
 
 
+def case_list(text: str) -> list[int]:
+    """``--cases``: comma-separated case numbers and ranges (``8,9,18-19``)."""
+    out = []
+    for item in text.split(","):
+        lo, _, hi = item.strip().partition("-")
+        out += list(range(int(lo), int(hi or lo) + 1))
+    return out
+
+
 def plain(path: str) -> str:
     """A short name of a parameter path for the coverage lines."""
     parts = path.split(".")
@@ -425,6 +438,9 @@ def main() -> None:
     parser.add_argument("--screen", type=int, metavar="N", help="N changed parts screened and confirmed")
     parser.add_argument("--unchanged", type=int, default=0, metavar="K", help="K unchanged parts too (--screen)")
     parser.add_argument("--first-seed", type=int, default=0, help="first case (--screen)")
+    parser.add_argument("--cases", metavar="LIST",
+                        help="only these changed cases, e.g. 8,9,18,19 or 23-30 (--screen; replaces N and the "
+                             "first seed's range; unchanged parts still follow --first-seed + N)")
     parser.add_argument("--auto", action="store_true",
                         help="screen only when the candidates' fit leaves a discrepancy (the default of diagnose; "
                              "--screen: otherwise always)")
@@ -452,7 +468,7 @@ def main() -> None:
     if args.screen is not None:
         return screen_parts(args.screen, args.unchanged, args.duration, args.first_seed, args.out, workers=args.workers,
                             auto=args.auto, scatter=args.scatter, min_change=args.min_change,
-                            reference=args.reference_scatter)
+                            reference=args.reference_scatter, cases=case_list(args.cases) if args.cases else None)
     if args.coverage:
         return coverage(args.coverage, args.duration, args.candidates.split(","), args.fv, args.out)
     golden_params, _ = physical_valves(dl.replace(dl.default_parameters(), {"test.duration": args.duration}))

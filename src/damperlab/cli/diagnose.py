@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import argparse
 
+from ..calibration.evaluation import JACOBIANS
 from ..diagnosis import DEFAULT_CANDIDATES, MAX_CORRELATION, OTHER_ALIASES, VALVES, diagnose
 from ..errors import InputError
 from ..spectra import white_noise_psd
 from ._common import (add_measurement_options, add_output_options, add_parameter_options, output_dir,
-                      parameters_from_args, read_measurement_from_args, replayed_channel)
+                      parameters_from_args, read_measurement_from_args, replayed_channel, warn)
 from .calibrate import band_from_args
 
 
@@ -84,6 +85,10 @@ def register(subparsers) -> None:
                              "every screened parameter and candidate, or PATH=FRACTION (repeatable); a good part then "
                              "passes as good, a part outside the scatter is still found")
     parser.add_argument("--workers", type=int, metavar="N", help="processes for the Jacobians (default min(2, cores))")
+    parser.add_argument("--jacobian", choices=JACOBIANS, default="fd",
+                        help="the optimiser's Jacobian in every fit (golden, part, the screen's refits): forward "
+                             "differences (fd, default) or exact by forward sensitivities (sensitivity; where it does "
+                             "not apply, forward differences, said in the summary and diagnosis.json)")
     add_output_options(parser, "diagnosis")
     add_parameter_options(parser)
     add_measurement_options(parser, drive=True)
@@ -152,7 +157,7 @@ def run(args: argparse.Namespace) -> int:
                       method=args.method, noise_floor=noise_floor, discard=args.discard, workers=args.workers,
                       drive_channel=drive_channel, force_noise=args.force_noise, progress=not args.no_progress,
                       screen=args.screen, screen_top=args.screen_top, screen_rig=args.screen_rig,
-                      scatter=scatter_from_args(args.scatter))
+                      scatter=scatter_from_args(args.scatter), jacobian=args.jacobian)
     paths = list(result.save(out).values())
     if not args.no_figures:
         from ..plotting.diagnosis import diagnosis_figures
@@ -160,4 +165,6 @@ def run(args: argparse.Namespace) -> int:
         paths += diagnosis_figures(result, out)
     print(result.summary())
     print("wrote " + ", ".join(str(p) for p in paths))
+    for note in result.jacobian_notes():  # an exact Jacobian asked for that did not apply: said, and kept in the folder
+        warn(f"{note['reason']} ({', '.join(note['fits'])})", "damperlab diagnose: NOTE")
     return 0

@@ -13,6 +13,8 @@ from ..errors import InputError
 from ..parameters import Parameters, leaves
 from .candidates import MAX_CORRELATION, plain_name
 
+JACOBIAN_REFUSALS = ("exact_jacobian_refused", "uncertainty_jacobian_refused")  # keys of a fit's jacobian_check
+
 
 @dataclass
 class PartFit:
@@ -36,6 +38,18 @@ class PartFit:
     def misfit(self) -> list[str]:
         """Tests whose lack-of-fit test found a model discrepancy."""
         return [t for t, v in self.lack_of_fit.items() if (v or {}).get("trustworthy") is False]
+
+    @property
+    def jacobian_check(self) -> dict:
+        """The calibration's ``fit["jacobian_check"]`` (the Jacobians asked for and used, and why an exact one was
+        refused); empty without a calibration."""
+        return dict(((getattr(self.calibration, "fit", None) or {}).get("jacobian_check")) or {})
+
+    @property
+    def jacobian_refused(self) -> list[str]:
+        """Why each exact Jacobian asked for did not apply (the optimiser's, the intervals'): the fallback said."""
+        check = self.jacobian_check
+        return [check[k] for k in JACOBIAN_REFUSALS if k in check]
 
 
 @dataclass
@@ -160,4 +174,4 @@ def verdict(rows: Sequence[Change], golden: PartFit, part: PartFit, min_change: 
     return text
 
 
-__all__ = ["Change", "PartFit", "changes", "interval_text", "verdict"]
+__all__ = ["JACOBIAN_REFUSALS", "Change", "PartFit", "changes", "interval_text", "verdict"]

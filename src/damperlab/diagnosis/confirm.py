@@ -234,6 +234,8 @@ def screen_and_confirm(sens, golden: PartFit, part_tests, first: list[Change], c
                     free + tuple(part_free), {**options, "start": start} if start else options)
         rows = changes(golden, refit, free, level, min_change, max_correlation, hypotheses=searched)
         entry = {"free": paths, "lack_of_fit": _lack(refit), "misfit": refit.misfit, "seconds": refit.seconds}
+        if refit.jacobian_refused:  # an exact Jacobian asked for that did not apply: said with the round
+            entry["jacobian_refused"] = refit.jacobian_refused
         result.rounds.append(entry)
         if not refit.misfit or (not sizes and extra_round):
             break

@@ -80,7 +80,20 @@ class DiagnosisResult:
                 lines.append(f"  lack of fit ({fit.label}, {test}): {(lack or {}).get('message', '')}")
         if self.screen is not None:
             lines += self._screen_lines()
+        lines += [f"  NOTE ({', '.join(n['fits'])}): {n['reason']}" for n in self.jacobian_notes()]
         return "\n".join(lines)
+
+    def jacobian_notes(self) -> list[dict]:
+        """Each reason an exact Jacobian asked for (``jacobian=``, ``uncertainty_jacobian=``) did not apply, with the
+        fits it concerns: ``[{"reason": text, "fits": ["golden", "part", "screen refit 1", …]}]`` (empty when none)."""
+        fits = [(self.golden.label, self.golden.jacobian_refused), (self.part.label, self.part.jacobian_refused)]
+        for k, entry in enumerate(getattr(self.screen, "rounds", None) or []):
+            fits.append((f"screen refit {k + 1}", entry.get("jacobian_refused", [])))
+        out = {}
+        for label, texts in fits:
+            for text in texts:
+                out.setdefault(text, []).append(label)
+        return [{"reason": text, "fits": labels} for text, labels in out.items()]
 
     def _screen_lines(self) -> list[str]:
         s = self.screen
@@ -122,7 +135,7 @@ class DiagnosisResult:
             tests = (getattr(f.calibration, "problem", None) or {}).get("tests") or []
             return {"sources": sources, "specimens": {t["name"]: t.get("specimen") or {} for t in tests}, "values": f.values, "standard_error_decades": f.se_decades,
                     "identifiable": f.identifiable, "notes": f.notes, "lack_of_fit": f.lack_of_fit,
-                    "seconds": f.seconds, "overlays": f.overlays,
+                    "seconds": f.seconds, "overlays": f.overlays, "jacobian_check": f.jacobian_check,
                     **({"lack_of_fit_noise": f.lack_of_fit_noise, "scatter_se_decades": f.scatter_se}
                        if f.lack_of_fit_noise is not None else {})}
 
@@ -134,7 +147,7 @@ class DiagnosisResult:
                 "min_change": self.min_change, "changes": [asdict(c) for c in self.changes],
                 "candidates": [c.describe() for c in self.candidates],
                 "golden": fit(self.golden, self.golden_sources), "part": fit(self.part, self.part_sources),
-                "fv": fv, "seconds": self.seconds, "files": dict(FILES),
+                "fv": fv, "seconds": self.seconds, "files": dict(FILES), "jacobian_notes": self.jacobian_notes(),
                 "screen": None if self.screen is None else self.screen.to_dict(), **_provenance(self.part.parameters)}
 
     def save(self, directory) -> dict[str, Path]:

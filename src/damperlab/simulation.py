@@ -68,15 +68,16 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
         Time simulated from the static equilibrium and discarded before the window [s];
         default ``parameters.test.settle_time``.
     substeps : int, optional
-        Implicit solver steps per output sample; default the topology's
-        (:data:`damperlab.topology.DEFAULT_SUBSTEPS`: 5 for the twin-tube, a 10 kHz step at
-        2 kHz; see ``benchmarks/simulate.py`` for the accuracy this gives).
+        Implicit solver steps per output sample; default the topology's for ``method``
+        (:func:`damperlab.topology.default_substeps`: for sdirk3 5 on the twin-tube, a 10 kHz step at
+        2 kHz; for esdirk3 2, :data:`damperlab.topology.ESDIRK_SUBSTEPS`; see ``benchmarks/simulate.py``
+        for the accuracy this gives).
     newton_tol : float
         Newton tolerance of the implicit stages, in units of each state's scale.
     method : str
         Integrator: ``"sdirk3"`` (default; three stages, L-stable) or ``"sdirk2"`` (two stages,
         A-stable, 1.2–1.5× faster, about four times the error; see ``benchmarks/simulate.py``), or
-        ``"esdirk3"`` (with ``substeps=2``: an ESDIRK that redoes the output intervals where its
+        ``"esdirk3"`` (by default at 2 substeps on the twin-tube: an ESDIRK that redoes the output intervals where its
         embedded error estimate is large with 4× the substeps; about 1.4× faster at the default's
         accuracy on the paper's test, but its step sequence depends on the solution, so for
         finite-difference parameter Jacobians repeat the centre run's steps with ``pattern``;
@@ -122,7 +123,7 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
     """
     params = parameters if parameters is not None else default_parameters()
     drive = drive if drive is not None else RandomDrive.from_test(params.test)
-    substeps = default_substeps(params) if substeps is None else substeps
+    substeps = default_substeps(params, method) if substeps is None else substeps
     if not (isinstance(substeps, (int, np.integer)) and substeps >= 1):
         raise InputError(f"simulate: substeps must be a whole number >= 1, got {substeps!r}")
     adaptive = method in EMBEDDED and pattern is None  # intervals redone where the embedded estimate says

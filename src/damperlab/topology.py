@@ -23,6 +23,7 @@ import numpy as np
 
 from .errors import InputError
 from .parameters import Parameters
+from .solver_methods import DEFAULT_METHOD
 
 _MODULES = {"twin_tube": ("damperlab.model", "damperlab.solver", "damperlab.condition"),
             "monotube": ("damperlab.topologies.monotube", "damperlab.topologies.monotube_solver",
@@ -121,8 +122,38 @@ def temperature_index(params: Parameters) -> int:
 SEMIACTIVE_SUBSTEPS = {"twin_tube": 6, "monotube": 7}
 
 
-def default_substeps(params: Parameters) -> int:
-    """Solver substeps per output sample of :func:`damperlab.simulate` for ``params``' topology."""
+#: esdirk3's substeps (``method="esdirk3"``, with its redo of the intervals its embedded estimate finds hard, 4x finer)
+#: per kind of set (:func:`substeps_kind`), chosen by the rod-acceleration PSD error of the paper's 10 s test against
+#: the tight reference (sdirk3, 32 substeps, newton_tol 1e-9; benchmarks/simulate.py's measure), session 11:
+#: - twin-tube 2: 0.0115 / 0.0138 / 0.0183 dB on seeds 0 / 1 / 2 (sdirk3 at 5: 0.0154 / 0.0228 / 0.0208 dB;
+#:   ``python benchmarks/simulate.py --seeds 0,1,2``, session 10);
+#: - monotube 3: 0.0140 / 0.0135 / 0.0119 dB (at 2: 0.0137 / 0.0214 / 0.0149, seed 1 over 0.02; sdirk3 at its 6:
+#:   0.0101 / 0.0229 / 0.0119; topo7);
+#: - remote reservoir 4: 0.0050 dB on seed 0 (sdirk3 at 6: 0.0142), the cheapest: 19.9 stage evaluations per output
+#:   sample (+0.8 in Jacobians) against 27.9 / 21.7 / 20.9 / 23.2 at 2 / 3 / 5 / 6 (its redo covers 69 / 26 / 10 /
+#:   4 / 2 % of the intervals at 2 / 3 / 4 / 5 / 6) and sdirk3's 25.0 at 6 (speed7);
+#: - semi-active: not measured yet, sdirk3's (:data:`SEMIACTIVE_SUBSTEPS`), which keep the valve's step resolved.
+ESDIRK_SUBSTEPS = {"twin_tube": 2, "monotube": 3, "remote_reservoir": 4, "twin_tube_semiactive": 6,
+                   "monotube_semiactive": 7}
+#: substeps per method where they differ from :data:`DEFAULT_SUBSTEPS` / :data:`SEMIACTIVE_SUBSTEPS` (which are
+#: sdirk3's and, unmeasured for it, sdirk2's)
+METHOD_SUBSTEPS = {"esdirk3": ESDIRK_SUBSTEPS}
+
+
+def substeps_kind(params: Parameters) -> str:
+    """The key of ``params`` in :data:`ESDIRK_SUBSTEPS`: the topology, ``"remote_reservoir"`` for a monotube with
+    one, ``"<topology>_semiactive"`` with a semi-active valve (that wins)."""
+    if params.damper.semiactive is not None:
+        return f"{params.damper.topology}_semiactive"
+    return "remote_reservoir" if has_remote_reservoir(params) else params.damper.topology
+
+
+def default_substeps(params: Parameters, method: str = DEFAULT_METHOD) -> int:
+    """Solver substeps per output sample of :func:`damperlab.simulate` for ``params``' topology and ``method``
+    (default the solver's default method; :data:`METHOD_SUBSTEPS`, else :data:`DEFAULT_SUBSTEPS` and
+    :data:`SEMIACTIVE_SUBSTEPS`)."""
+    if method in METHOD_SUBSTEPS:
+        return METHOD_SUBSTEPS[method][substeps_kind(params)]
     if params.damper.semiactive is not None:
         return max(SEMIACTIVE_SUBSTEPS[params.damper.topology], DEFAULT_SUBSTEPS[params.damper.topology])
     return DEFAULT_SUBSTEPS[params.damper.topology]

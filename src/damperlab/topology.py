@@ -132,9 +132,12 @@ SEMIACTIVE_SUBSTEPS = {"twin_tube": 6, "monotube": 7}
 #: - remote reservoir 4: 0.0050 dB on seed 0 (sdirk3 at 6: 0.0142), the cheapest: 19.9 stage evaluations per output
 #:   sample (+0.8 in Jacobians) against 27.9 / 21.7 / 20.9 / 23.2 at 2 / 3 / 5 / 6 (its redo covers 69 / 26 / 10 /
 #:   4 / 2 % of the intervals at 2 / 3 / 4 / 5 / 6) and sdirk3's 25.0 at 6 (speed7);
-#: - semi-active: not measured yet, sdirk3's (:data:`SEMIACTIVE_SUBSTEPS`), which keep the valve's step resolved.
-ESDIRK_SUBSTEPS = {"twin_tube": 2, "monotube": 3, "remote_reservoir": 4, "twin_tube_semiactive": 6,
-                   "monotube_semiactive": 7}
+#: - semi-active 3, both topologies: the 'cdc' set 0.0122 / 0.0119 / 0.0123 dB (at 2: 0.0212 on seed 0; sdirk3 at its
+#:   6: 0.0166 / 0.0096 / 0.0160), the monotube with cdc's valve 0.0154 / 0.0133 / 0.0128 (sdirk3 at 7: 0.0106 /
+#:   0.0158 / 0.0103); a 1 ms current step (tests/test_semiactive.py's) moves the force by 1.1e-4 / 3.1e-5 of its peak
+#:   against 4x the substeps (6.4e-4 / 2.2e-4 at 2) (speed7).
+ESDIRK_SUBSTEPS = {"twin_tube": 2, "monotube": 3, "remote_reservoir": 4, "twin_tube_semiactive": 3,
+                   "monotube_semiactive": 3}
 #: substeps per method where they differ from :data:`DEFAULT_SUBSTEPS` / :data:`SEMIACTIVE_SUBSTEPS` (which are
 #: sdirk3's and, unmeasured for it, sdirk2's)
 METHOD_SUBSTEPS = {"esdirk3": ESDIRK_SUBSTEPS}

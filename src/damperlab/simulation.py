@@ -22,7 +22,7 @@ from .parameters import Parameters, default_parameters
 from .physics.oil import solubility_range_warnings
 from .prepared import prepare
 from .result import SimulationResult
-from .solver import DEFAULT_METHOD, EMBEDDED, REFINE, STATUS_MESSAGES
+from .solver import DEFAULT_METHOD, EMBEDDED, REFINE, REFINE_TOL, STATUS_MESSAGES
 from .topology import (FLOATING_PISTON_STOP_SIGNALS, RESERVOIR_SIGNALS, check_supported, default_substeps,
                        has_floating_piston_stops, has_remote_reservoir, temperature_index, topology_of)
 from .tracking import drive_reached
@@ -34,6 +34,10 @@ HARD_CHUNKS = 3  # at most this many of the hardest chunks are integrated again
 HARD_CHUNK_EXCESS = 0.02  # ... when their solver effort exceeds the median chunk's by this fraction
 RICHARDSON = 1.5  # error of the run / its difference to one with half the step: 1/(1 - 2^-p) at the effective
 # order p = 1.6 measured on the paper's test (the finer run keeps 0.27 of the error, not the 1/8 of order 3)
+RICHARDSON_METHOD = {"esdirk3": 1.3}  # the same for esdirk3, whose finer run halves every step of the run's own
+# pattern (its redo kept where it was): p = 2.90 / 2.10 / 3.48 on seeds 0 / 1 / 2 of the paper's 10 s test, the
+# whole record against the tight reference (kept 0.134 / 0.233 / 0.090 of the error); 1/(1 - 2^-2.1) = 1.30 at the
+# lowest. (The adaptive run at twice the substeps keeps 0.59 / 0.61 / 0.36 of it: p = 0.7-1.5, not a refinement.)
 CHUNK_SECONDS = 1.0
 """Default length [s] of the chunks the integration runs in (``simulate(chunk_seconds=...)``): progress, the
 accuracy estimate's hardest chunks, and, with the thermal physics on, the span of the two models the right-hand
@@ -86,9 +90,10 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
         Estimate the solver's rod-acceleration PSD error (default; broadband drives, not
         :class:`~damperlab.drives.SineDrive`): the first two seconds of
         the window, and up to three of its hardest one-second chunks (most model evaluations),
-        are integrated again with twice the substeps and a tenth of the Newton tolerance from
-        the same states; the log-PSD differences (0–500 Hz) times 1.5 (the measured effective
-        order) give ``attrs["psd_error_estimate_dB"]``. Above :data:`ACCURACY_LIMIT_DB` an
+        are integrated again with twice the substeps (esdirk3: twice the run's own steps, its
+        redo kept where it redid) and a tenth of the Newton tolerance from the same states; the
+        log-PSD differences (0–500 Hz) times 1.5 (1.3 for esdirk3: the measured effective orders,
+        :data:`RICHARDSON`, :data:`RICHARDSON_METHOD`) give ``attrs["psd_error_estimate_dB"]``. Above :data:`ACCURACY_LIMIT_DB` an
         :class:`~damperlab.errors.AccuracyWarning` is issued and ``attrs["accuracy_warning"]``
         says so. Costs 40–100 % of a run (README, Reliability); on the paper's test the
         estimate is 0.031 dB against 0.015 dB measured against a 4× finer run.
@@ -217,8 +222,12 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
         accuracy = {"psd_error_estimate_dB": float("nan"),
                     "accuracy_note": "not estimated: the PSD error measure applies to broadband drives"}
     else:
+        own = pattern  # the run's own steps, halved by the estimate: with the redo, where it redid
+        if adaptive:
+            own = np.full(total, substeps, dtype=np.int64)
+            own[np.asarray(refined, dtype=np.int64)] *= REFINE
         accuracy = _estimate_accuracy(starts, evaluations, grid, rate, signals, substeps, newton_tol, method,
-                                      integrate=integrate, acc=names.index("rod_acceleration"), pattern=pattern,
+                                      integrate=integrate, acc=names.index("rod_acceleration"), pattern=own,
                                       held=held)
     kept = [name for name in names if (slow or name not in CONDITION_SIGNALS)
             and (params.damper.semiactive is not None or name not in SEMIACTIVE_SIGNALS)
@@ -238,7 +247,9 @@ def simulate(parameters: Parameters | None = None, drive: Drive | None = None, *
     attrs = {"drive": type(drive).__name__, "drive_settings": drive_settings(drive), "output_rate": rate,
              "settle_time": n_settle / rate, "substeps": substeps if pattern is None else _pattern_label(pattern),
              "newton_tol": newton_tol, "run_time": elapsed,
-             "solver": f"{method} fixed step (numba)" if pattern is None
+             "solver": f"{method} fixed step (numba)" if pattern is None and not adaptive
+             else f"{method}, {substeps} steps per output interval, {REFINE}x where its embedded estimate exceeds "
+                  f"{REFINE_TOL:g} (numba)" if pattern is None
              else f"{method}, steps per output interval from the given pattern (numba)",
              "setup_time": loop_start - start - compile_time, "compile_time": compile_time,
              "parameter_hash": prepared.hash, "damperlab_version": package_version(),
@@ -261,7 +272,8 @@ def _estimate_accuracy(starts, evaluations, grid, rate, signals, substeps, newto
     model evaluations per sample, when they stand out from the median by HARD_CHUNK_EXCESS)
     integrated again too, all put into the whole record, whose PSD is compared with the run's:
     a short event (a near-cavitation, a valve slamming) that dominates the error of the
-    whole run is found where the solver worked hardest.
+    whole run is found where the solver worked hardest. ``pattern``: the run's own steps per
+    interval (a given pattern, or where esdirk3's redo took them), taken twice as many.
     """
     from .spectra import psd_difference_db
 
@@ -308,7 +320,7 @@ def _estimate_accuracy(starts, evaluations, grid, rate, signals, substeps, newto
             break
         substituted[first:first + count] = piece
     events = psd_difference_db(record, substituted, rate, f_max) if head is not None else float("inf")
-    estimate = RICHARDSON * max(local, events)
+    estimate = RICHARDSON_METHOD.get(method, RICHARDSON) * max(local, events)
     out = {"psd_error_estimate_dB": estimate, "accuracy_check_time": _time.perf_counter() - begin,
            "accuracy_checked_chunks": [0] + [int(k) for k in hard]}
     if not estimate <= ACCURACY_LIMIT_DB:
@@ -388,7 +400,11 @@ def solver_error(parameters: Parameters, drive: Drive, result: SimulationResult,
     """Estimate the solver error of ``result`` against a finer run of the same test.
 
     The reference takes ``refine`` times the substeps, a Newton tolerance 1000 times tighter
-    and the L-stable method; the error is the largest rod-acceleration log-PSD difference
+    and an L-stable method of order 3: sdirk3 for an sdirk3 or sdirk2 run; for an esdirk3 run
+    esdirk3 on ``refine`` times the run's own steps (its redo where it redid,
+    :func:`step_pattern`), the refinement whose error falls at its order (see
+    :data:`RICHARDSON_METHOD`; esdirk3 at more substeps redoes fewer intervals and keeps
+    0.36–0.61 of the error at 2×). The error is the largest rod-acceleration log-PSD difference
     over the Welch bins up to ``f_max`` [Hz] (:func:`damperlab.spectra.psd_difference_db`),
     the measure of ``benchmarks/simulate.py``. Use it where the default settings are not
     measured (the benchmark covers the paper's test), e.g. strongly aerated oil.
@@ -405,9 +421,11 @@ def solver_error(parameters: Parameters, drive: Drive, result: SimulationResult,
     if not isinstance(attrs.get("substeps"), (int, np.integer)):
         raise InputError(f"solver_error: the result's steps came from a given pattern ({attrs.get('substeps')}); "
                          "compare it with a finer run of the same pattern instead")
+    method = attrs.get("solver", "sdirk3").split()[0].rstrip(",")
+    finer = ({"method": method, "pattern": int(refine) * step_pattern(result)} if method in EMBEDDED
+             else {"method": "sdirk3", "substeps": int(attrs["substeps"]) * int(refine)})
     reference = simulate(parameters, drive, output_rate=result.sample_rate, settle_time=attrs["settle_time"],
-                         substeps=int(attrs["substeps"]) * int(refine), newton_tol=attrs["newton_tol"] * 1e-3,
-                         method=DEFAULT_METHOD)
+                         newton_tol=attrs["newton_tol"] * 1e-3, accuracy_estimate=False, **finer)
     return {"rod_acceleration_psd_error_dB": psd_difference_db(result["rod_acceleration"],
                                                                reference["rod_acceleration"],
                                                                result.sample_rate, f_max),

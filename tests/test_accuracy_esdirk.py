@@ -1,0 +1,31 @@
+"""esdirk3's accuracy estimate and ``solver_error`` refine its own steps (issue 23 item 1, step 4).
+
+Finding (speed7): both refined an esdirk3 run by running the method again at other settings, which is not a
+refinement of it: ``solver_error`` took sdirk3 at 4x the substeps (at esdirk3's 2: sdirk3 at 8, itself about a third
+of esdirk3's error), and the estimate esdirk3 at twice the substeps, whose redo then covers fewer intervals (it
+keeps 0.36-0.61 of the error, p = 0.7-1.5). Both now take the run's own steps (its redo where it redid) times
+2 (the estimate, with the factor of p = 2.1, the lowest measured) or 4 (``solver_error``).
+"""
+
+import warnings
+
+import damperlab as dl
+from damperlab.simulation import ACCURACY_LIMIT_DB, RICHARDSON_METHOD
+from damperlab.spectra import psd_difference_db
+
+P = dl.default_parameters()
+
+
+def test_the_paper_tests_esdirk3_estimate_and_solver_error_refine_its_own_steps():
+    drive = dl.RandomDrive.from_test(P.test)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", dl.AccuracyWarning)
+        run = dl.simulate(P, drive, method="esdirk3")
+    assert run.attrs["substeps"] == 2 and "embedded estimate" in run.attrs["solver"]
+    error = dl.solver_error(P, drive, run)
+    assert error["reference_substeps"] == "8 to 32 per output interval (given pattern)"  # was sdirk3's 8
+    tight = dl.simulate(P, drive, substeps=32, newton_tol=1e-9, method="sdirk3", accuracy_estimate=False)
+    actual = psd_difference_db(run["rod_acceleration"], tight["rod_acceleration"])  # 0.0115 dB
+    assert abs(error["rod_acceleration_psd_error_dB"] - actual) <= 0.05 * actual  # 0.0113 (sdirk3 at 8: 0.0192)
+    estimate = run.attrs["psd_error_estimate_dB"]  # 0.0317 dB (with the adaptive run at 4 substeps: 0.0489)
+    assert actual <= estimate < ACCURACY_LIMIT_DB and RICHARDSON_METHOD["esdirk3"] == 1.3

@@ -19,8 +19,10 @@ Targets: median latency ≤ 0.5 s; 200 parts ≤ 5 s on 2 cores (issue 23; ≤ 3
 ``--mc-profile N``: instead, where one part's time goes, over N parts in this process (CPU
 time): the parameter update, the random test (its compiled loop apart), Welch and the bands,
 the F–v ladder, the target comparison, with the solver steps each takes; then the same N
-parts through the Monte Carlo on 2 workers, against the sum of the parts over 2 (what the
-executor and the worker start-up add).
+parts through the Monte Carlo as the page runs it (1 worker process, the cores as its threads),
+against the sum of the parts (what the threads and the executor add), and the share of the
+worker threads' time the parts filled (``thread_busy_share``: the rest is a task's threads
+waiting for its last parts). ``benchmarks/mc_levers.py`` takes the solver settings apart.
 
 ``--mc-compare ROUNDS``: instead, the ``--runs``-part Monte Carlo in three arrangements,
 alternated ROUNDS times in this one process (so all see the same load): as at stop 29 (one
@@ -33,8 +35,10 @@ its workers) of each, and the medians.
 ``--mc-accuracy ROUNDS``: instead, the ``--runs``-part Monte Carlo with the parts' cheaper ladder and
 random-test solver (:data:`damperlab.app.montecarlo.MC_PROGRAMME`,
 :func:`~damperlab.app.montecarlo.random_test_options`) against the page's own (the ``quick``
-ladder, ``sdirk3`` at 5 substeps: the Monte Carlo before them), and against a reference of
-the page's ladder at 16 substeps and the random test at 10: the largest differences of the
+ladder, ``sdirk3`` at 5 substeps: the Monte Carlo before session 10), session 10's (its
+``montecarlo`` ladder at ``steps_per_cycle`` 500 and simulate's Newton tolerance, ``esdirk3``
+after the test's 0.5 s of settling), and against a reference of
+the page's ladder at 16 substeps and the random test at 10 (``sdirk3``): the largest differences of the
 levels [dB] and the margins, the shares, and wall and CPU time, alternated ROUNDS times on
 one worker process of 2 threads (as the page runs it).
 
@@ -122,7 +126,7 @@ def http_latency(url: str, values: list[float]) -> tuple[list[float], list[dict]
 
 def mc_profile(n: int, duration: float) -> None:
     """Split of one Monte Carlo part's CPU time, and the executor's overhead (see the module notes)."""
-    from damperlab.app.montecarlo import MC_PROGRAMME, part_response, random_test_options, sample
+    from damperlab.app.montecarlo import MC_LADDER_METHOD, MC_PROGRAMME, part_response, random_test_options, sample
     from damperlab.fv.programme import load_programme
     from damperlab.fv.quick import compare_peaks, fv_peaks
     from damperlab.parameters import flatten, replace
@@ -151,7 +155,7 @@ def mc_profile(n: int, duration: float) -> None:
         f, psd = welch_psd(result["rod_acceleration"], part.test.output_rate)
         band_rms(f, psd, [(50.0, 500.0)])
         c3 = time.process_time()
-        peaks = fv_peaks(part, MC_PROGRAMME)
+        peaks = fv_peaks(part, MC_PROGRAMME, method=MC_LADDER_METHOD)
         c4 = time.process_time()
         compare_peaks(peaks, evaluator.target)
         c5 = time.process_time()
@@ -159,14 +163,15 @@ def mc_profile(n: int, duration: float) -> None:
             cpu[key] += value
     total = sum(cpu.values())
     programme = load_programme(MC_PROGRAMME)
-    settle = params.test.settle_time
-    fv_steps = sum((programme.settle_time(i, settle) + programme.cycles / programme.frequencies[i])
+    fv_steps = sum((programme.settle_time(i, params.test.settle_time) + programme.cycles / programme.frequencies[i])
                    * programme.point_output_rate(i) * programme.point_substeps(i) for i in range(programme.n_points))
     solver = random_test_options(params)
+    settle = solver.get("settle_time", params.test.settle_time)
     steps = {"random test": (duration + settle) * params.test.output_rate * solver.get("substeps", 5),
              "F-v ladder": fv_steps}
-    print(f"random test: {solver.get('method', 'sdirk3')} at {solver.get('substeps', 5)} substeps (solver steps without "
-          f"the redone intervals); F-v programme {MC_PROGRAMME!r}")
+    print(f"random test: {solver.get('method', 'sdirk3')} at {solver.get('substeps', 5)} substeps after {settle:g} s of "
+          f"settling (solver steps without the redone intervals); F-v programme {MC_PROGRAMME!r} by "
+          f"{MC_LADDER_METHOD or 'the default method'}")
     print(f"one Monte Carlo part ({duration:g} s window), CPU time per part over {n} parts in this process "
           f"(load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores):")
     for key, value in cpu.items():
@@ -176,13 +181,15 @@ def mc_profile(n: int, duration: float) -> None:
           "wall time")
     start = time.perf_counter()
     children = resource.getrusage(resource.RUSAGE_CHILDREN)
-    run_monte_carlo(params, params, evaluator.target, tolerances, n=n, workers=2, duration=duration)
+    result = run_monte_carlo(params, params, evaluator.target, tolerances, n=n, duration=duration)
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     worker_cpu = (after.ru_utime + after.ru_stime) - (children.ru_utime + children.ru_stime)
-    print(f"the same {n} parts through run_monte_carlo on 2 workers: {wall:.1f} s wall; the workers' CPU time "
-          f"{worker_cpu:.1f} s against {total:.1f} s for the parts in this process (what the executor adds; the "
-          f"wall time is that over 2 cores only on an idle machine: load average {os.getloadavg()[0]:.1f})")
+    print(f"the same {n} parts through run_monte_carlo (1 worker of {os.cpu_count()} threads): {wall:.1f} s wall; the "
+          f"worker's CPU time {worker_cpu:.1f} s against {total:.1f} s for the parts in this process (what the threads "
+          f"and the executor add); the parts filled {result['thread_busy_share']:.1%} of the worker threads' time (the "
+          f"rest: a task's threads waiting for its last parts); the wall time is that over the cores only on an idle "
+          f"machine: load average {os.getloadavg()[0]:.1f}")
 
 
 def mc_compare(rounds: int, n: int, duration: float) -> None:
@@ -237,21 +244,25 @@ def mc_accuracy(rounds: int, n: int, duration: float) -> None:
     target = Evaluator(params, parallel=False).target
     tolerances = {c["path"]: {"tolerance": c["tolerance"], "distribution": c["distribution"]}
                   for c in ctl.describe(params) if c["group"] != "Drive"}
-    cheap = mc.MC_PROGRAMME, mc.random_test_options
+    cheap = mc.MC_PROGRAMME, mc.random_test_options, mc.MC_LADDER_METHOD
     import dataclasses
     from damperlab.fv.programme import load_programme
     fine_ladder = dataclasses.replace(load_programme("quick"), substeps=16, steps_per_cycle=0)
-    arrangements = {"the page's ladder and solver (before)": ("quick", lambda p: _simulate_options()),
+    session10 = dataclasses.replace(load_programme(mc.MC_PROGRAMME), steps_per_cycle=500, newton_tol=0.0)
+    arrangements = {"the page's ladder and solver (before session 10)": ("quick", lambda p: _simulate_options(), None),
+                    "session 10's parts": (session10, lambda p: {**_simulate_options(), "method": "esdirk3",
+                                                                  "substeps": 2}, "sdirk3"),
                     f"{mc.MC_PROGRAMME!r} ladder, random_test_options (now)": cheap}
     times: dict = {name: [] for name in arrangements}
     results = {}
     try:
-        mc.MC_PROGRAMME, mc.random_test_options = fine_ladder, lambda p: {**_simulate_options(), "substeps": 10}
+        mc.MC_PROGRAMME, mc.random_test_options, mc.MC_LADDER_METHOD = (
+            fine_ladder, lambda p: {**_simulate_options(), "substeps": 10, "method": "sdirk3"}, "sdirk3")
         results["reference"] = mc.run_monte_carlo(params, params, target, tolerances, n=n, workers=1, threads=2,
                                                   duration=duration)
         for r in range(rounds):
             for name, setting in (list(arrangements.items()) if r % 2 == 0 else list(arrangements.items())[::-1]):
-                mc.MC_PROGRAMME, mc.random_test_options = setting  # the forked worker inherits both
+                mc.MC_PROGRAMME, mc.random_test_options, mc.MC_LADDER_METHOD = setting  # the forked worker inherits
                 before = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
                 results[name] = mc.run_monte_carlo(params, params, target, tolerances, n=n, workers=1, threads=2,
                                                    duration=duration)
@@ -261,7 +272,7 @@ def mc_accuracy(rounds: int, n: int, duration: float) -> None:
                 print(f"  round {r + 1}: {name}: {times[name][-1][0]:.1f} s wall, {times[name][-1][1]:.1f} s CPU "
                       f"(load average {os.getloadavg()[0]:.1f})", flush=True)
     finally:
-        mc.MC_PROGRAMME, mc.random_test_options = cheap
+        mc.MC_PROGRAMME, mc.random_test_options, mc.MC_LADDER_METHOD = cheap
     import numpy as np
 
     ref = results["reference"]
@@ -305,6 +316,11 @@ def latency(args) -> None:
           f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
 
 
+def uptime() -> str:
+    with open("/proc/loadavg") as f:
+        return " ".join(f.read().split()[:3])
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--changes", type=int, default=15)
@@ -343,8 +359,9 @@ def main() -> None:
           f"{os.cpu_count()} threads: {wall:.1f} s (issue 23's target <= 5 s); {result['failed']} failed; "
           f"inside the F-v band {100 * result['share_inside_fv']:.1f} %, 50-500 Hz at most +1 dB "
           f"{100 * result['share_under_target']:.1f} %")
-    print(f"  CPU time of the worker: {cpu:.1f} s ({cpu / args.runs:.3f} s per part); load average "
-          f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    print(f"  CPU time of the worker: {cpu:.1f} s ({cpu / args.runs:.3f} s per part); parts in "
+          f"{result['thread_busy_share']:.1%} of its threads' time; load average {os.getloadavg()[0]:.1f} on "
+          f"{os.cpu_count()} cores; uptime's: {uptime()}")
     top = result["drivers"]["level_dB"]["factors"][0]
     print(f"  top driver of the 50-500 Hz level: {top['path']} ({100 * top['share']:.1f} % of the variance)")
     sys.stdout.flush()

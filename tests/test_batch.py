@@ -173,26 +173,51 @@ def test_a_thread_count_that_is_not_a_whole_number_of_at_least_one_is_refused(th
 
 
 def test_monte_carlo_parts_take_the_cheaper_ladder_and_solver_within_their_accuracy(monkeypatch):
-    """A part's random test runs esdirk3 at 2 substeps and its ladder the 'montecarlo' programme (7232 solver steps
-    against 20 326); its levels and margins stay those of the page's quick ladder and sdirk3 at 5 substeps within
-    0.03 dB and 1e-3 (benchmarks/app_latency.py --mc-accuracy, 40 parts: 0.0072 dB and 1.8e-4 from a fine reference,
-    the page's settings 0.0275 dB and 2.4e-4)."""
+    """A part's random test runs esdirk3 at 2 substeps after 0.25 s of settling and its ladder the 'montecarlo'
+    programme (6418 solver steps against 20 326) by sdirk3; its levels and margins stay those of the page's quick
+    ladder and sdirk3 at 5 substeps within 0.03 dB and 1e-3 (benchmarks/app_latency.py --mc-accuracy: session 10, 40
+    parts: 0.0072 dB and 1.8e-4 from a fine reference, the page's settings 0.0275 dB and 2.4e-4)."""
     from damperlab.app import montecarlo as mc
     from damperlab.app.engine import _simulate_options
     from damperlab.fv import FVTarget, fv_from_model
 
     params = dl.default_parameters()
-    assert mc.random_test_options(params) == {**_simulate_options(), "method": "esdirk3", "substeps": 2}
+    assert mc.random_test_options(params) == {**_simulate_options(), "method": "esdirk3", "substeps": 2,
+                                              "settle_time": 0.25}
     assert mc.random_test_options(dl.load_parameters("monotube")) == _simulate_options()  # not measured there
     target = FVTarget.from_result(fv_from_model(params, "quick"), relative_tolerance=0.1)
     tolerances = {"damper.topmount.stiffness": {"tolerance": 0.2, "distribution": "uniform"},
                   "damper.valves.piston_rebound.flow_scale": {"tolerance": 0.1, "distribution": "uniform"}}
     now = mc.run_monte_carlo(params, params, target, tolerances, n=3, seed=2, duration=0.5, workers=1, threads=2)
-    assert now["fv_programme"] == "montecarlo" and now["random_test_solver"] == {"method": "esdirk3", "substeps": 2}
+    assert now["fv_programme"] == "montecarlo" and now["fv_method"] == "sdirk3"
+    assert now["random_test_solver"] == {"method": "esdirk3", "substeps": 2, "settle_time": 0.25}
+    assert 0 < now["thread_busy_share"] <= 1
     monkeypatch.setattr(mc, "MC_PROGRAMME", "quick")
+    monkeypatch.setattr(mc, "MC_LADDER_METHOD", None)
     monkeypatch.setattr(mc, "random_test_options", lambda p: _simulate_options())
     page = mc.run_monte_carlo(params, params, target, tolerances, n=3, seed=2, duration=0.5, workers=1, threads=2)
     levels = np.abs(np.asarray(now["levels_dB"]) - np.asarray(page["levels_dB"]))
     margins = np.abs(np.asarray(now["margins"]) - np.asarray(page["margins"]))
     assert levels.max() < 0.03 and margins.max() < 1e-3, (levels.max(), margins.max())
     assert levels.max() > 0 and margins.max() > 0  # other runs, not the same ones
+
+
+def test_map_batches_reports_how_busy_the_threads_were():
+    """Twelve items of 60 ms on one worker of 2 threads, in 4 tasks of 3: in each the second thread waits for the
+    third item, so the items fill about 3/4 of the tasks' two threads (what keeps a study's cores idle at the end of
+    each task)."""
+    from damperlab.batch import map_batches
+    from damperlab.executor import make_executor
+
+    with make_executor("serial") as ex:
+        ex.kind, ex.workers = "processes", 1  # tasks of task_size(12, 1) = 3 items, run here on 2 threads
+        effort = map_batches(ex, _sleep_60_ms, list(range(12)), threads=2)
+    assert effort["tasks"] == 4 and effort["threads"] == 2
+    assert 0.6 < effort["thread_busy_share"] < 0.8, effort
+
+
+def _sleep_60_ms(x):
+    import time
+
+    time.sleep(0.06)
+    return x

@@ -38,9 +38,10 @@ def test_steps_per_cycle_rule_and_its_checks():
 
 
 def test_montecarlo_ladder_samples_slow_points_less_and_keeps_the_quick_peaks():
-    """The Monte Carlo's ladder (``samples_per_cycle = 1000``, ``steps_per_cycle = 500``) takes 7232 solver steps
-    against the quick ladder's 20 326; its peaks lie within 1e-4 of quick's (measured: 4.3e-5 on the paper's damper,
-    where quick lies 3.9e-5 from 16 substeps and the Monte Carlo's ladder 5.9e-6: benchmarks/fv_steps.py)."""
+    """The Monte Carlo's ladder (``samples_per_cycle = 1000``, ``steps_per_cycle = 300``: 1 substep at every point,
+    ``newton_tol = 3e-4``) takes 6418 solver steps against the quick ladder's 20 326 (session 10's 500: 7232); its
+    peaks lie within 1e-4 of quick's (session 10 measured 4.3e-5 on the paper's damper, where quick lies 3.9e-5 from
+    16 substeps: benchmarks/fv_steps.py)."""
     quick, mc = load_programme("quick"), load_programme("montecarlo")
     params = dl.default_parameters()
 
@@ -48,16 +49,36 @@ def test_montecarlo_ladder_samples_slow_points_less_and_keeps_the_quick_peaks():
         return sum(round((programme.settle_time(i, params.test.settle_time) + 1 / programme.frequencies[i])
                          * programme.point_output_rate(i)) * programme.point_substeps(i)
                    for i in range(programme.n_points))
-    assert steps(quick) == 20326 and steps(mc) == 7232
-    assert dataclasses.replace(mc, samples_per_cycle=0, steps_per_cycle=1000) == dataclasses.replace(
+    assert steps(quick) == 20326 and steps(mc) == 6418
+    assert dataclasses.replace(mc, samples_per_cycle=0, steps_per_cycle=1000, newton_tol=0.0) == dataclasses.replace(
         quick, name="montecarlo", description=mc.description)  # the quick ladder otherwise
-    assert [mc.point_substeps(i) for i in range(mc.n_points)] == [1, 1, 1, 1, 2]
+    assert [mc.point_substeps(i) for i in range(mc.n_points)] == [1, 1, 1, 1, 1]
     edge = {"damper.topmount.stiffness": 1.6e5, "damper.valves.piston_rebound.flow_scale": 1.15,
             "damper.valves.base_compression.flow_scale": 0.85, "damper.friction.max_force": 60.0}
     for part in (params, dl.replace(params, edge)):
-        fast, reference = fv_peaks(part, mc), fv_peaks(part, quick)
+        fast, reference = fv_peaks(part, mc, method="sdirk3"), fv_peaks(part, quick, method="sdirk3")
         for key in PEAK_KEYS:
             np.testing.assert_allclose(fast[key], reference[key], rtol=1e-4, atol=0.0, err_msg=key)
+
+
+def test_a_programme_newton_tolerance_reaches_the_runs_and_does_not_move_the_peaks():
+    """``newton_tol`` 3e-4 (the montecarlo ladder's) instead of simulate's 1e-4: the peaks of the paper's damper move
+    < 2e-5 of their value (mc7 measured at most 5.5e-6 on 24 toleranced parts: benchmarks/mc_levers.py), and the runs
+    do take it (the peaks are not the same bits); 0 keeps simulate's, bit for bit."""
+    mc = load_programme("montecarlo")
+    assert mc.newton_tol == 3e-4 and programme_from_dict(mc.to_dict()) == mc
+    assert "newton_tol" not in load_programme("quick").to_dict()
+    params = dl.default_parameters()
+    loose = fv_peaks(params, mc, method="sdirk3")
+    tight = fv_peaks(params, dataclasses.replace(mc, newton_tol=0.0), method="sdirk3")
+    explicit = fv_peaks(params, dataclasses.replace(mc, newton_tol=1e-4), method="sdirk3")
+    for key in PEAK_KEYS:
+        np.testing.assert_allclose(loose[key], tight[key], rtol=2e-5, atol=0.0, err_msg=key)
+        assert np.array_equal(tight[key], explicit[key])  # simulate's default is 1e-4
+    assert any(not np.array_equal(loose[k], tight[k]) for k in PEAK_KEYS)
+    for bad in (-1e-4, 0.1, True, "1e-4"):
+        with pytest.raises(InputError, match="newton_tol"):
+            FVProgramme(newton_tol=bad)
 
 
 def test_samples_per_cycle_rule_and_its_checks():
@@ -75,8 +96,9 @@ def test_samples_per_cycle_rule_and_its_checks():
 
 def test_a_point_that_fails_at_the_lower_rate_runs_again_at_the_output_rate():
     """Part 112 of the app's 200-part Monte Carlo (seed 0): at 159 Hz (6.3 ms steps) its 0.05 m/s point fails just
-    after the stroke reversal (the state turns NaN at 1.6085 s); the point is run again at 1 kHz, and the part's
-    peaks are quick's within 1e-4."""
+    after the stroke reversal (the state turns NaN at 1.6085 s) at simulate's Newton tolerance; the point is run
+    again at 1 kHz, and the part's peaks are quick's within 1e-4, as they are at the preset's tolerance, where the
+    point converges."""
     from damperlab.app import controls as ctl
     from damperlab.app.montecarlo import sample
     from damperlab.parameters import flatten
@@ -91,12 +113,17 @@ def test_a_point_that_fails_at_the_lower_rate_runs_again_at_the_output_rate():
     with pytest.raises(dl.SimulationError, match="NaN"):
         dl.simulate(part, mc.drive(0), output_rate=mc.point_output_rate(0), substeps=1,
                     settle_time=mc.settle_time(0, part.test.settle_time), accuracy_estimate=False)
-    rerun = mc.simulate_point(part, 0, accuracy_estimate=False)
+    tight = dataclasses.replace(mc, newton_tol=0.0, steps_per_cycle=500)  # session 10's ladder: simulate's 1e-4
+    rerun = tight.simulate_point(part, 0, accuracy_estimate=False, method="sdirk3")
     assert rerun.sample_rate == 1000.0 and "failed" in rerun.attrs["rate_note"]
-    assert "rate_note" not in mc.simulate_point(part, 1, accuracy_estimate=False).attrs
-    fast, reference = fv_peaks(part, mc), fv_peaks(part, quick)
-    for key in PEAK_KEYS:
-        np.testing.assert_allclose(fast[key], reference[key], rtol=1e-4, atol=0.0, err_msg=key)
+    assert "rate_note" not in tight.simulate_point(part, 1, accuracy_estimate=False, method="sdirk3").attrs
+    # at the preset's Newton tolerance (3e-4) the point converges at its own 159 Hz (mc7, session 11)
+    assert "rate_note" not in mc.simulate_point(part, 0, accuracy_estimate=False, method="sdirk3").attrs
+    reference = fv_peaks(part, quick, method="sdirk3")
+    for programme in (tight, mc):
+        fast = fv_peaks(part, programme, method="sdirk3")
+        for key in PEAK_KEYS:
+            np.testing.assert_allclose(fast[key], reference[key], rtol=1e-4, atol=0.0, err_msg=key)
 
 
 def test_a_rerun_point_is_said_in_the_result_and_by_the_command(tmp_path, monkeypatch, capsys):

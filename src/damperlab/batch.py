@@ -27,7 +27,7 @@ import functools
 import time
 import traceback
 from concurrent.futures import ThreadPoolExecutor
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -135,7 +135,7 @@ def run_batch(fn: Callable[[Any], Any], threads: int, batch: list) -> list[tuple
 
 
 def map_batches(executor, fn: Callable[[Any], Any], items: Sequence, *, threads: int | None = None,
-                on_item: Callable[..., None] | None = None, description: str = "runs") -> None:
+                on_item: Callable[..., None] | None = None, description: str = "runs") -> dict[str, float]:
     """``fn(item)`` for every item through ``executor``, in tasks of :func:`task_size` items run on
     threads of their worker.
 
@@ -157,6 +157,14 @@ def map_batches(executor, fn: Callable[[Any], Any], items: Sequence, *, threads:
     description : str
         What the tasks are (the executor's label).
 
+    Returns
+    -------
+    dict
+        How busy the workers' threads were: ``tasks``, ``threads``, ``task_seconds`` (the tasks' wall
+        time where they ran, summed) and ``item_seconds`` (the items' wall time, summed);
+        ``thread_busy_share`` = item_seconds / (threads × task_seconds), below 1 by the time a
+        task's threads waited for its last items (:func:`busy_share`).
+
     Notes
     -----
     A task that fails as a whole, not item by item (its worker died on each of the
@@ -169,6 +177,7 @@ def map_batches(executor, fn: Callable[[Any], Any], items: Sequence, *, threads:
         threads = 1 if serial else threads_per_process(executor.workers if executor.kind == "processes" else None)
 
     stop: list[BaseException] = []
+    effort = {"tasks": 0, "threads": int(threads), "task_seconds": 0.0, "item_seconds": 0.0}
 
     def run(indices: list[int], size: int) -> list[int]:
         batches = [indices[i:i + size] for i in range(0, len(indices), size)]
@@ -182,6 +191,9 @@ def map_batches(executor, fn: Callable[[Any], Any], items: Sequence, *, threads:
                 lost.extend(batch)
                 return
             rows = outcome.value if outcome.ok else [(None, outcome.error, outcome.traceback, outcome.elapsed)]
+            effort["tasks"] += 1
+            effort["task_seconds"] += float(outcome.elapsed)
+            effort["item_seconds"] += float(sum(row[3] for row in rows))
             for i, row in zip(batch, rows):
                 if on_item is not None:
                     try:
@@ -196,3 +208,10 @@ def map_batches(executor, fn: Callable[[Any], Any], items: Sequence, *, threads:
     lost = run(list(range(len(items))), 1 if serial else task_size(len(items), executor.workers))
     if lost:
         run(sorted(lost), 1)
+    return {**effort, "thread_busy_share": busy_share(effort)}
+
+
+def busy_share(effort: Mapping[str, float]) -> float:
+    """item_seconds / (threads × task_seconds) of :func:`map_batches`' effort (nan without tasks)."""
+    denominator = effort["threads"] * effort["task_seconds"]
+    return float(effort["item_seconds"] / denominator) if denominator > 0 else float("nan")

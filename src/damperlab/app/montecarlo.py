@@ -28,6 +28,7 @@ from ..fv.quick import compare_peaks, fv_peaks
 from ..parameters import Parameters, flatten, parameter_hash, replace
 from ..simulation import simulate
 from ..spectra import band_rms, welch_psd
+from ..topology import default_substeps
 from .engine import BANDS, _simulate_options
 
 DISTRIBUTIONS = ("normal", "uniform")
@@ -36,15 +37,22 @@ DEFAULT_DURATION = 2.0  # [s] analysed window of each part's random test
 MAX_SIMULATED_SECONDS = MAX_RUNS * DEFAULT_DURATION  # [s] n x window of one study at most: the largest study at
 # the default window (5000 parts x 2 s); a longer window takes proportionally fewer parts
 MAX_SEED = 2 ** 32 - 1
-MC_PROGRAMME = "montecarlo"  # the page's quick ladder, its slow points sampled 1000 times a cycle, not at 1 kHz:
-# 7232 solver steps a part against 20 326 (benchmarks/fv_steps.py's ladder_steps, on every shipped set); peaks within
-# 1e-4 of the quick ladder's (4.3e-5 on the paper's damper: benchmarks/fv_steps.py --samples-per-cycle;
-# tests/test_fv_steps.py), margins within 1e-3 (the band is ±10 %)
+MC_PROGRAMME = "montecarlo"  # the page's quick ladder, its slow points sampled 1000 times a cycle, not at 1 kHz, every
+# point at 1 substep and a Newton tolerance of 3e-4: 6418 solver steps a part against 20 326 (benchmarks/fv_steps.py's
+# ladder_steps); peaks within 1e-4 of the quick ladder's (tests/test_fv_steps.py), margins within 1e-3 (the band is
+# ±10 %) of a fine reference (benchmarks/app_latency.py --mc-accuracy)
+MC_LADDER_METHOD = "sdirk3"  # the ladder's solver, named: esdirk3 redoes many of its long slow-point steps (its
+# ladder took 1.4x sdirk3's CPU, session 11, mc7)
+MC_SETTLE_TIME = 0.25  # [s] settling of a part's random test at most (the test's 0.5 s: 10 time constants of the
+# topmount mode): the levels are dB re the baseline's run with the same settling, and 0.25 s moves them at most
+# 0.0007 dB on 24 toleranced parts of the paper's damper, for 10 % fewer model evaluations
+# (benchmarks/app_latency.py --mc-ladder; tests/test_app_montecarlo_speed.py)
 
 
 def random_test_options(params: Parameters) -> dict:
     """``simulate`` keywords of a part's random test: the page's (:func:`~damperlab.app.engine._simulate_options`),
-    and for the passive twin-tube the ESDIRK at 2 substeps with its redo of the hard intervals (``method="esdirk3"``).
+    and for the passive twin-tube the ESDIRK at 2 substeps with its redo of the hard intervals (``method="esdirk3"``)
+    and at most :data:`MC_SETTLE_TIME` of settling.
 
     On the paper's damper and 8 toleranced parts (2 s window) the levels lie within 0.0049 dB of a run at 10
     substeps of ``sdirk3``, against 0.0197 dB for its default 5 substeps (``python benchmarks/app_latency.py
@@ -53,7 +61,8 @@ def random_test_options(params: Parameters) -> dict:
     """
     options = _simulate_options()
     if params.damper.topology == "twin_tube" and params.damper.semiactive is None:
-        options.update(method="esdirk3", substeps=2)
+        options.update(method="esdirk3", substeps=default_substeps(params, "esdirk3"),
+                       settle_time=min(float(params.test.settle_time), MC_SETTLE_TIME))
     return options
 
 
@@ -130,7 +139,7 @@ def part_response(params: Parameters, target: FVTarget, duration: float | None, 
         drive = RandomDrive(duration=duration, rms=drive.rms, band=drive.band, seed=drive.seed)
     acc = simulate(part, drive, **random_test_options(part))["rod_acceleration"]
     f, psd = welch_psd(acc, part.test.output_rate)
-    rows = compare_peaks(fv_peaks(part, MC_PROGRAMME), target)
+    rows = compare_peaks(fv_peaks(part, MC_PROGRAMME, method=MC_LADDER_METHOD), target)
     return {"band_rms": [float(v) for v in band_rms(f, psd, [(lo, hi) for _, lo, hi in BANDS])],
             "normalised": [float(r["normalised"]) for r in rows]}
 
@@ -199,8 +208,9 @@ def run_monte_carlo(params: Parameters, baseline: Parameters, target: FVTarget, 
         ``levels_dB`` (parts × bands), ``worst_margin`` per part, ``margins`` (parts × points,
         1 − |deviation| / tolerance), shares inside the F–v band / under the vibration target /
         both, drivers of the level in ``band`` and of the signed F–v deviation at the critical
-        point (the lowest mean margin), failures, the parts' F–v programme (``fv_programme``) and
-        random-test solver settings (``random_test_solver``), wall time.
+        point (the lowest mean margin), failures, the parts' F–v programme and solver (``fv_programme``,
+        ``fv_method``) and random-test settings (``random_test_solver``), wall time, and the share of
+        the worker threads' time spent in parts (``thread_busy_share``: :func:`damperlab.batch.map_batches`).
     """
     check_study(params, tolerances, n=n, seed=seed, band=band, vibration_target_db=vibration_target_db,
                 duration=duration, test_duration=params.test.duration)
@@ -233,7 +243,7 @@ def run_monte_carlo(params: Parameters, baseline: Parameters, target: FVTarget, 
     if workers is None and threads is None:  # one process, the cores as its threads (see workers above)
         processes, threads = 1, threads_per_process(1)
     with make_executor(None, processes) as executor:
-        map_batches(executor, functools.partial(part_response, params, target, duration), tasks, threads=threads,
+        effort = map_batches(executor, functools.partial(part_response, params, target, duration), tasks, threads=threads,
                     on_item=on_part, description="tolerance Monte Carlo")
     errors = [error for _, error in sorted(failures)[:5]]
     margins = 1.0 - np.abs(normalised)
@@ -260,6 +270,8 @@ def run_monte_carlo(params: Parameters, baseline: Parameters, target: FVTarget, 
             "critical_point": critical,
             "drivers": {"level_dB": drivers(delta, levels[:, band], names),
                         "fv_deviation": drivers(delta, normalised[:, critical], names)},
-            "fv_programme": MC_PROGRAMME, "random_test_solver": {k: v for k, v in random_test_options(params).items()
-                                                                if k in ("method", "substeps")} or "simulate's default",
+            "fv_programme": MC_PROGRAMME, "fv_method": MC_LADDER_METHOD,
+            "random_test_solver": {k: v for k, v in random_test_options(params).items()
+                                   if k in ("method", "substeps", "settle_time")} or "simulate's default",
+            "thread_busy_share": effort["thread_busy_share"],
             "wall_time_s": time.perf_counter() - start, "workers": workers}

@@ -28,7 +28,7 @@ from ..errors import InputError
 
 DEFAULT_PRESET = "default"
 _KEYS = ("name", "description", "velocities", "frequencies", "amplitude", "cycles", "settle_cycles",
-         "output_rate", "substeps", "steps_per_cycle", "samples_per_cycle")
+         "output_rate", "substeps", "steps_per_cycle", "samples_per_cycle", "newton_tol")
 
 
 def _preset_names() -> tuple[str, ...]:
@@ -77,6 +77,11 @@ class FVProgramme:
         Newton iteration at a 6.3 ms step: 1 of 200 toleranced parts of the paper's damper, at its
         0.05 m/s point's stroke reversal) is run again at ``output_rate``
         (:meth:`simulate_point`).
+    newton_tol : float
+        0 (default): the points run at :func:`damperlab.simulate`'s Newton tolerance. Above 0 (at
+        most 1e-2): theirs, in units of each state's scale. At 3e-4 (the ``montecarlo`` preset) the
+        peaks of 24 toleranced parts of the paper's damper move at most 5.5e-6 of their value
+        against 1e-4, for 14 % fewer model evaluations (``benchmarks/app_latency.py --mc-ladder``).
     name, description : str
         What the programme is.
 
@@ -96,6 +101,7 @@ class FVProgramme:
     substeps: int = 4
     steps_per_cycle: int = 0
     samples_per_cycle: int = 0
+    newton_tol: float = 0.0
     name: str = DEFAULT_PRESET
     description: str = ""
 
@@ -125,6 +131,10 @@ class FVProgramme:
                 or not (self.samples_per_cycle == 0 or self.samples_per_cycle >= 20)):
             raise InputError(f"{where}: samples_per_cycle must be 0 (every point at output_rate) or an integer "
                              f">= 20, got {self.samples_per_cycle!r}")
+        newton_tol = _number(self.newton_tol, "newton_tol", where)
+        if not 0 <= newton_tol <= 1e-2:
+            raise InputError(f"{where}: newton_tol must be 0 (simulate's) or in (0, 1e-2], got {self.newton_tol!r}")
+        object.__setattr__(self, "newton_tol", newton_tol)
         settle = _number(self.settle_cycles, "settle_cycles", where)
         rate = _number(self.output_rate, "output_rate", where)
         if settle < 0 or rate <= 0:
@@ -175,12 +185,15 @@ class FVProgramme:
     def simulate_point(self, params, index: int, **options):
         """The sine test of point ``index`` on ``params`` (:func:`damperlab.simulate` at the point's rate, substeps
         and settling, with ``options``); a failed run at a rate lowered by ``samples_per_cycle`` is run again at
-        ``output_rate`` (with the substeps ``steps_per_cycle`` gives there), and ``attrs["rate_note"]`` says so."""
+        ``output_rate`` (with the substeps ``steps_per_cycle`` gives there), and ``attrs["rate_note"]`` says so.
+        A ``newton_tol`` above 0 is the run's unless ``options`` give one."""
         from ..errors import SimulationError
         from ..simulation import simulate
 
         settle = self.settle_time(index, params.test.settle_time)
         rate = self.point_output_rate(index)
+        if self.newton_tol > 0:
+            options = {"newton_tol": self.newton_tol, **options}
         try:
             return simulate(params, self.drive(index), output_rate=rate, substeps=self.point_substeps(index),
                             settle_time=settle, **options)
@@ -215,7 +228,8 @@ class FVProgramme:
                 "amplitude": self.amplitude if isinstance(self.amplitude, float) else list(self.amplitude),
                 "cycles": self.cycles, "settle_cycles": self.settle_cycles, "output_rate": self.output_rate,
                 "substeps": self.substeps, "steps_per_cycle": self.steps_per_cycle,
-                **({"samples_per_cycle": self.samples_per_cycle} if self.samples_per_cycle else {})}
+                **({"samples_per_cycle": self.samples_per_cycle} if self.samples_per_cycle else {}),
+                **({"newton_tol": self.newton_tol} if self.newton_tol else {})}
 
     def to_toml(self) -> str:
         """The programme as TOML text that :func:`load_programme` reads back to an equal programme."""
@@ -224,7 +238,8 @@ class FVProgramme:
                  "output_rate": "[Hz] sample rate of the simulated signals",
                  "substeps": "solver steps per output sample",
                  "steps_per_cycle": "fewest solver steps per cycle of a point (0: substeps at every point)",
-                 "samples_per_cycle": "most samples per cycle of a point (0: output_rate at every point)"}
+                 "samples_per_cycle": "most samples per cycle of a point (0: output_rate at every point)",
+                 "newton_tol": "Newton tolerance of the points' runs (0: simulate's)"}
         lines = ["# damperlab F-v test programme"]
         for key, value in self.to_dict().items():
             text = _toml_value(value)

@@ -36,7 +36,8 @@ def _options() -> dict:
     return {"accuracy_estimate": False} if "accuracy_estimate" in inspect.signature(simulate).parameters else {}
 
 
-def fv_peaks(params: Parameters, programme: FVProgramme | str = "quick") -> dict[str, np.ndarray]:
+def fv_peaks(params: Parameters, programme: FVProgramme | str = "quick", *,
+             method: str | None = None) -> dict[str, np.ndarray]:
     """Peak forces [N] and velocities [m/s] per ladder point, rebound-positive, mean over the cycles.
 
     Parameters
@@ -45,6 +46,8 @@ def fv_peaks(params: Parameters, programme: FVProgramme | str = "quick") -> dict
         Damper and tester.
     programme : FVProgramme or str
         The ladder, or a preset name / TOML path; default ``"quick"`` (one cycle per point).
+    method : str, optional
+        The points' solver method (:func:`damperlab.simulate`'s ``method``); default simulate's.
 
     Returns
     -------
@@ -69,7 +72,7 @@ def fv_peaks(params: Parameters, programme: FVProgramme | str = "quick") -> dict
                          f"{STROKE_MARGIN:.0%} of the damper's stroke limit ({limit / STROKE_MARGIN:.4g} m)")
     out = {k: np.empty(programme.n_points) for k in PEAK_KEYS}
     out["nominal_velocity"] = np.asarray(programme.velocities, dtype=float)
-    options = _options()
+    options = _options() if method is None else {**_options(), "method": method}
     for i in range(programme.n_points):
         result = programme.simulate_point(params, i, **options)
         x, v, force = -result["stroke"], -result["stroke_velocity"], result["damper_force"]

@@ -1,0 +1,37 @@
+"""The tolerance Monte Carlo's shorter settling of each part's random test does not move its levels."""
+
+import numpy as np
+
+import damperlab as dl
+from damperlab.app import montecarlo as mc
+from damperlab.app.engine import BANDS
+from damperlab.spectra import band_rms, welch_psd
+
+
+def _levels(parts, settle):
+    base = dl.RandomDrive.from_test(parts[0].test)
+    drive = dl.RandomDrive(duration=mc.DEFAULT_DURATION, rms=base.rms, band=base.band, seed=base.seed)
+    rms = []
+    for part in parts:
+        options = {**mc.random_test_options(part), "settle_time": settle}
+        f, psd = welch_psd(dl.simulate(part, drive, **options)["rod_acceleration"], part.test.output_rate)
+        rms.append(band_rms(f, psd, [(lo, hi) for _, lo, hi in BANDS]))
+    rms = np.asarray(rms)
+    return 20 * np.log10(rms[1:] / rms[0])  # dB re the nominal design's run with the same settling, as the study
+
+
+def test_a_part_settles_a_quarter_second_and_its_levels_stay_those_of_the_full_settling():
+    """Levels of two edge parts (the topmount, whose mode the test's 0.5 s settles, 20 % off) in dB re the nominal
+    design: 0.25 s of settling against the test's 0.5 s moves them < 0.003 dB in every band (mc7: at most 0.0007 dB on
+    24 toleranced parts, benchmarks/mc_levers.py), while the runs themselves differ (other steps, other bits)."""
+    params = dl.default_parameters()
+    assert mc.MC_SETTLE_TIME == 0.25 and mc.random_test_options(params)["settle_time"] == 0.25
+    short = dl.replace(params, {"test.settle_time": 0.1})
+    assert mc.random_test_options(short)["settle_time"] == 0.1  # never longer than the test's own
+    parts = [params] + [dl.replace(params, {"damper.topmount.stiffness": params.damper.topmount.stiffness * s,
+                                            "damper.valves.piston_rebound.flow_scale": r})
+                        for s, r in ((0.8, 1.1), (1.2, 0.9))]
+    quarter, full = _levels(parts, mc.MC_SETTLE_TIME), _levels(parts, 0.5)
+    assert np.abs(quarter - full).max() < 0.003, np.abs(quarter - full).max()
+    assert np.abs(quarter - full).max() > 0
+    assert np.abs(full).max() > 0.1  # the parts do differ from the nominal design

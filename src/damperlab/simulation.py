@@ -365,6 +365,12 @@ def step_pattern(result: SimulationResult, refine: int = REFINE) -> np.ndarray:
     return out
 
 
+def repeat_pattern(result: SimulationResult):
+    """:func:`step_pattern` of ``result`` (as int16) if its embedded estimate chose its steps, else None (a
+    fixed-step run, or one that repeated a given pattern): what the runs of a finite difference about it repeat."""
+    return step_pattern(result).astype(np.int16) if "refined_intervals" in result.attrs else None
+
+
 _WARMED: set = set()  # (solver module, number of states, method) this process has compiled or loaded
 
 

@@ -19,6 +19,14 @@ min(2, cores)); with 2 workers a 4-parameter Jacobian takes two rounds of model 
 Single evaluations (trial points, line searches, Nelder–Mead) run one at a time in this
 process, where they are the critical path anyway.
 
+The centre's steps. With a solver method that chooses its steps from the solution
+(``"esdirk3"``: intervals redone where the embedded estimate is large) the runs at u + h·e_j
+would take other steps than the run at u, and the difference would jump by the change of the
+solver error (docs/model.md, "Solver"). Every point the evaluator runs is therefore run as a
+centre (``model.centre``: its output and the pattern of its steps), and a Jacobian's columns,
+forward or central (:func:`central_jacobian`), repeat the centre's pattern. A fixed-step
+method has no pattern (None): its runs are the same as before, bit for bit.
+
 With ``jacobian="sensitivity"`` the Jacobian is instead exact: one run in this process with the
 states' forward sensitivities (:mod:`damperlab.tangent`; docs/model.md, "Exact Jacobians"),
 chained with the unit coordinates' dθ/du (several tests: one run per test, on the workers,
@@ -56,10 +64,10 @@ def _init_worker(model, parent_pid: int, death_signal: bool) -> None:
     _worker_model = model
 
 
-def _run_in_worker(updates, full=False):
+def _run_in_worker(updates, full=False, pattern=None):
     """:func:`_guarded` in a worker process, with the warnings it raised (shown again by the parent)."""
     with recording_warnings() as caught:
-        outcome = _guarded(_worker_model, updates, full)
+        outcome = _guarded(_worker_model, updates, full, pattern)
     return outcome, portable_warnings(caught)
 
 
@@ -80,14 +88,26 @@ def _ready(_) -> int:
     return os.getpid()
 
 
-def _guarded(model, updates, full=False):
+def _guarded(model, updates, full=False, pattern=None):
     """(model output, None) or (None, failure message): a failed model run is an outcome, not a crash;
     so is a trial point the parameter set refuses (ParameterError: e.g. a diagnosis refit's preload
-    and shim together making a disc crack above 1000 bar, each alone within its bounds)."""
+    and shim together making a disc crack above 1000 bar, each alone within its bounds). ``pattern``:
+    the steps of a centre run to repeat (module notes)."""
     try:
-        return model(updates, full), None
+        return (model(updates, full) if pattern is None else model(updates, full, pattern=pattern)), None
     except (SimulationError, ParameterError) as exc:
         return None, str(exc)
+
+
+def _guarded_centre(model, updates, full=False):
+    """(:func:`_guarded`'s outcome, the pattern of the run's steps): None with a fixed-step method or a failed run."""
+    if not getattr(model, "adaptive", False):
+        return _guarded(model, updates, full), None
+    try:
+        output, pattern = model.centre(updates, full)
+        return (output, None), pattern
+    except (SimulationError, ParameterError) as exc:
+        return (None, str(exc)), None
 
 
 def available_workers() -> int:
@@ -187,23 +207,41 @@ class ModelPool:
         """Stop: every later :meth:`run` or :meth:`map` raises :class:`Cancelled` (runs in flight finish)."""
         self._cancelled.set()
 
-    def run(self, task: dict, full: bool = False) -> tuple:
+    def run(self, task: dict, full: bool = False, pattern=None) -> tuple:
         """One model run in this process (the optimiser's own points): ``(output, error)``, as :meth:`map`."""
         with self._cores(1):
             if self._cancelled.is_set():
                 raise Cancelled("calibration cancelled")
-            return _guarded(self.model, task, full)
+            return _guarded(self.model, task, full, pattern)
 
-    def map(self, tasks: list[dict], full: bool = False) -> list[tuple]:
+    def centre(self, task: dict, full: bool = False) -> tuple:
+        """One run in this process as the centre of finite differences: ``((output, error), pattern)``, the
+        pattern of its steps for the runs about it (None with a fixed-step method; module notes)."""
+        with self._cores(1):
+            if self._cancelled.is_set():
+                raise Cancelled("calibration cancelled")
+            return _guarded_centre(self.model, task, full)
+
+    def map(self, tasks: list[dict], full: bool = False, pattern=None) -> list[tuple]:
         """Run the model for each ``{path: value}`` task; ``(output, error)`` pairs in task order.
 
         The output is the log-PSD over the band, or with ``full`` the pair (log-PSD, rod
         acceleration [m/s^2]); it is None, and the error a message, where the model run failed.
+        ``pattern``: the steps of a centre run (:meth:`centre`) every task repeats.
         """
         if self.workers == 1 or len(tasks) == 1:
-            return [self.run(task, full) for task in tasks]
+            return [self.run(task, full, pattern) for task in tasks]
         with self._cores(min(len(tasks), self.workers)):
-            return self._map(_run_in_worker, [(task, full) for task in tasks])
+            return self._map(_run_in_worker, [(task, full, pattern) for task in tasks])
+
+    def map_about(self, tasks: list[dict], full: bool = False) -> list[tuple]:
+        """:meth:`map` of finite differences about ``tasks[0]``, their centre: with a model whose steps depend
+        on the solution the centre runs first and the others repeat its steps (module notes); otherwise
+        all in one :meth:`map`, as before."""
+        if not getattr(self.model, "adaptive", False) or not tasks:
+            return self.map(tasks, full)
+        first, pattern = self.centre(tasks[0], full)
+        return [first, *self.map(tasks[1:], full, pattern)]
 
     def map_exact(self, parts: list[tuple]) -> list[tuple]:
         """The tests' exact Jacobians of a stacked model, ``parts`` as
@@ -340,6 +378,7 @@ class Evaluator:
         self.progress = progress
         self.log: list[Evaluation] = []
         self._residuals: dict[bytes, np.ndarray] = {}
+        self._patterns: dict[bytes, object] = {}  # the steps of each point's run (module notes)
         self._jacobians: dict[bytes, np.ndarray] = {}
         self._start = time.perf_counter()
 
@@ -373,7 +412,7 @@ class Evaluator:
         u = np.asarray(u, dtype=float)
         key = u.tobytes()
         if key not in self._residuals:
-            outcome = self.pool.run(self.problem.updates(u))  # in this process: see module notes
+            outcome, self._patterns[key] = self.pool.centre(self.problem.updates(u))  # here: see module notes
             self._residuals[key] = self._record(u, outcome, "point")
             self._report()
         return self._residuals[key]
@@ -407,7 +446,7 @@ class Evaluator:
             return self._jacobians[key]
         steps = np.where(u + self.fd_step <= 1.0, self.fd_step, -self.fd_step)
         points = [u + steps[j] * np.eye(len(u))[j] for j in range(len(u))]
-        outcomes = self.pool.map([self.problem.updates(p) for p in points])
+        outcomes = self.pool.map([self.problem.updates(p) for p in points], pattern=self._patterns.get(key))
         columns = []
         for point, step, outcome in zip(points, steps, outcomes):
             r = self._record(point, outcome, "jacobian")
@@ -441,7 +480,8 @@ def central_jacobian(problem: CalibrationProblem, pool: ModelPool, u, step: floa
     """∂ε/∂u by central differences of half-width ``step`` (one-sided within the bounds), 2n runs in parallel.
 
     Used for the uncertainty at the estimate: a wider, centred step is less sensitive than the
-    optimiser's forward step to small non-smooth wiggles of the model's response.
+    optimiser's forward step to small non-smooth wiggles of the model's response. With a model whose
+    steps depend on the solution, one more run at ``u`` gives the steps the 2n runs repeat (module notes).
 
     Raises
     ------
@@ -457,7 +497,12 @@ def central_jacobian(problem: CalibrationProblem, pool: ModelPool, u, step: floa
             point = u.copy()
             point[j] = end
             points.append(point)
-    outcomes = pool.map([problem.updates(p) for p in points])
+    pattern = None
+    if getattr(problem.model, "adaptive", False):
+        (output, error), pattern = pool.centre(problem.updates(u))
+        if output is None:
+            raise SimulationError(f"finite-difference centre run at {problem.updates(u)} failed: {error}")
+    outcomes = pool.map([problem.updates(p) for p in points], pattern=pattern)
     for point, (spectrum, error) in zip(points, outcomes):
         if spectrum is None:
             raise SimulationError(f"finite-difference run at {problem.updates(point)} failed: {error}")

@@ -42,9 +42,10 @@ from ..errors import InputError
 from ..measurement import Measurement, read_measurement
 from ..measurement.specimen import specimen
 from ..parameters import Parameters, default_parameters, leaves, replace
+from ..solver import DEFAULT_METHOD, EMBEDDED
 from .free import FreeParameter, free_parameters
 from .lackoffit import log10_variance_bound, noise_bootstrap
-from .problem import CalibrationProblem
+from .problem import CalibrationProblem, checked_method
 from .testcase import KINDS, CalibrationTest
 
 SCALE_DRAWS = 64  # noise records that set a random test's noise scale (no model run)
@@ -89,7 +90,8 @@ class FVModel:
 
     Output, per point and direction (rebound, compression): (F_nominal + F_model −
     F_target(v_reached)) / σ, so that data − output = (F_target(v_reached) − F_model)/σ with
-    data = F_nominal/σ (the target's own forces).
+    data = F_nominal/σ (the target's own forces). ``method`` is the solver's; a finite
+    difference's runs repeat its centre's steps (:meth:`centre`, ``pattern``: one per point).
     """
 
     parameters: Parameters
@@ -97,12 +99,29 @@ class FVModel:
     target: Any
     sigma: np.ndarray
     nominal: np.ndarray
+    method: str = DEFAULT_METHOD  # the solver's
 
-    def __call__(self, updates: Mapping[str, float], full: bool = False):
+    @property
+    def adaptive(self) -> bool:
+        """Whether the ladder's steps depend on the solution (a method with an embedded estimate): then a
+        finite difference's runs repeat its centre's steps (:meth:`centre`)."""
+        return self.method in EMBEDDED
+
+    def centre(self, updates: Mapping[str, float], full: bool = False):
+        """(output, pattern): :meth:`__call__`'s output and the points' patterns that repeat their steps
+        (None with a fixed-step method)."""
+        record: list = []
+        output = self._output(updates, full, None, record)
+        return output, (tuple(record) if any(p is not None for p in record) else None)
+
+    def __call__(self, updates: Mapping[str, float], full: bool = False, pattern=None):
+        return self._output(updates, full, pattern, None)
+
+    def _output(self, updates, full, patterns, record):
         from ..fv.quick import compare_peaks, fv_peaks
 
         params = replace(self.parameters, dict(updates), source="calibration trial") if updates else self.parameters
-        peaks = fv_peaks(params, self.programme)
+        peaks = fv_peaks(params, self.programme, method=self.method, patterns=patterns, record=record)
         deviation = np.array([row["deviation"] for row in compare_peaks(peaks, self.target)])
         out = (self.nominal + deviation) / self.sigma
         return (out, {k: np.asarray(v) for k, v in peaks.items()}) if full else out
@@ -136,18 +155,41 @@ class StackedModel:
         from .exact import stacked_refusal
         return stacked_refusal(self, names)
 
-    def __call__(self, updates: Mapping[str, float], full: bool = False):
+    @property
+    def adaptive(self) -> bool:
+        """Whether any test's steps depend on the solution (then differences need the centre's patterns)."""
+        return any(model.adaptive for model in self.models)
+
+    def centre(self, updates: Mapping[str, float], full: bool = False):
+        """(output, patterns): :meth:`__call__`'s output and each test's pattern (:meth:`ModelSpectrum.centre`);
+        None when no test has one."""
+        patterns = []
+        output = self._stack(updates, full, lambda model, upd, f: _centred(model, upd, f, patterns))
+        return output, (tuple(patterns) if any(p is not None for p in patterns) else None)
+
+    def __call__(self, updates: Mapping[str, float], full: bool = False, pattern=None):
+        parts = iter(pattern if pattern is not None else [None] * len(self.models))
+        return self._stack(updates, full, lambda model, upd, f: model(upd, f, pattern=next(parts)))
+
+    def _stack(self, updates, full, run):
         outputs, extras = [], []
         for model, route, factor in zip(self.models, self.routes, self.factors):
             upd = {path: updates[name] for name, path in route if name in updates}
             if full:
-                out, extra = model(upd, full=True)
+                out, extra = run(model, upd, True)
                 extras.append(extra)
             else:
-                out = model(upd)
+                out = run(model, upd, False)
             outputs.append(factor * np.asarray(out, dtype=float))
         stacked = np.concatenate(outputs)
         return (stacked, extras) if full else stacked
+
+
+def _centred(model, updates, full, patterns: list):
+    """``model.centre``'s output, its pattern appended to ``patterns``."""
+    output, pattern = model.centre(updates, full)
+    patterns.append(pattern)
+    return output
 
 
 @dataclass
@@ -196,12 +238,14 @@ class MultiProblem:
     per_test : sequence of str or mapping, optional
         Free paths that are one unknown per test: a list (every test) or
         ``{path: [test names]}`` (those tests get their own copy; the others share one).
-    substeps, newton_tol
-        Solver settings of the random tests' runs.
+    substeps, newton_tol, solver_method
+        Solver settings of the random and sine tests' runs (``solver_method``: :func:`damperlab.simulate`'s
+        ``method``, default its default; also that of the F–v ladders, whose substeps are the programme's).
     """
 
     def __init__(self, tests: Sequence[CalibrationTest], parameters: Parameters | None = None, free=None,
-                 per_test=None, *, substeps: int | None = None, newton_tol: float = 1e-7):
+                 per_test=None, *, substeps: int | None = None, newton_tol: float = 1e-7,
+                 solver_method: str | None = None):
         tests = list(tests)
         if not tests:
             raise InputError("calibrate_tests needs at least one test")
@@ -219,6 +263,7 @@ class MultiProblem:
         self.free = self.unknowns
         flat = leaves(self.parameters)
         self.blocks: list[TestBlock] = []
+        self.solver_method = checked_method(solver_method)
         start = 0
         for test in tests:
             unknown_set = [p for p in test.set if p not in flat]
@@ -278,7 +323,8 @@ class MultiProblem:
             try:
                 problem = CalibrationProblem(measurement, params, involved, band=test.band, discard=test.discard,
                                              fade_in=test.fade_in, welch=test.welch, drive_channel=test.drive_channel,
-                                             substeps=substeps, newton_tol=newton_tol, noise_floor=test.noise_floor)
+                                             substeps=substeps, newton_tol=newton_tol, noise_floor=test.noise_floor,
+                                             solver_method=self.solver_method)
             except InputError as exc:
                 raise InputError(f"test {test.name}: {exc}") from None
             used = problem.n_samples - problem.model.first_sample
@@ -295,7 +341,7 @@ class MultiProblem:
             from .sinetest import sine_model
 
             try:
-                model, measurement = sine_model(test, params, len(columns), substeps, newton_tol)
+                model, measurement = sine_model(test, params, len(columns), substeps, newton_tol, self.solver_method)
             except InputError as exc:
                 message = str(exc)
                 raise InputError(message if message.startswith(f"test {test.name}") else
@@ -323,7 +369,7 @@ class MultiProblem:
         sigma = np.full(nominal.shape, float(test.force_noise)) if test.force_noise is not None else tolerance
         if len(nominal) <= len(columns):
             raise InputError(f"test {test.name}: {len(nominal)} peak forces cannot fit {len(columns)} unknowns")
-        model = FVModel(params, programme, target, sigma, nominal)
+        model = FVModel(params, programme, target, sigma, nominal, self.solver_method)
         return TestBlock(test, slice(0), math.sqrt(test.weight), 1.0, nominal / sigma, list(columns), fv=model,
                          source=str(target.name))
 

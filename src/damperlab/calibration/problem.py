@@ -29,7 +29,8 @@ from ..errors import InputError
 from ..measurement import Measurement
 from ..measurement.specimen import specimen
 from ..parameters import Parameters, default_parameters, leaves, replace
-from ..simulation import simulate
+from ..simulation import repeat_pattern, simulate
+from ..solver import DEFAULT_METHOD, EMBEDDED
 from ..spectra import PSD_FLOOR, log_psd, welch_psd
 from .free import TABLE3, FreeParameter, free_parameters
 
@@ -68,6 +69,16 @@ class ModelSpectrum:
         Newton tolerance of the implicit stages.
     noise_floor : float
         Sensor noise PSD added to the model's [(m/s^2)^2/Hz] (0: none).
+    method : str
+        The solver's method (:func:`damperlab.simulate`); default the solver's default.
+
+    Notes
+    -----
+    A method with an embedded estimate (``"esdirk3"``) chooses its steps from the solution, so
+    runs at nearby parameters take different steps and their differences jump. A finite
+    difference therefore runs its centre with :meth:`centre`, which also returns the pattern of
+    its steps, and every run about it with that ``pattern`` (:meth:`__call__`), so that all take
+    the centre's steps (docs/model.md, "Solver"). A fixed-step method needs no pattern (None).
     """
 
     parameters: Parameters
@@ -79,12 +90,19 @@ class ModelSpectrum:
     substeps: int
     newton_tol: float
     noise_floor: float = 0.0
+    method: str = DEFAULT_METHOD
 
-    def simulate(self, updates: Mapping[str, float]):
-        """The SimulationResult of the replayed drive with ``updates`` ({path: value})."""
+    @property
+    def adaptive(self) -> bool:
+        """Whether the runs' steps depend on the solution (then differences need the centre's pattern)."""
+        return self.method in EMBEDDED
+
+    def simulate(self, updates: Mapping[str, float], pattern=None):
+        """The SimulationResult of the replayed drive with ``updates`` ({path: value}), with the steps of
+        ``pattern`` if given (:meth:`centre`)."""
         params = replace(self.parameters, dict(updates), source="calibration trial") if updates else self.parameters
         return simulate(params, self.drive, output_rate=self.rate, substeps=self.substeps,
-                        newton_tol=self.newton_tol, **_RUN_OPTIONS)
+                        newton_tol=self.newton_tol, method=self.method, pattern=pattern, **_RUN_OPTIONS)
 
     def log_psd_of(self, acceleration: np.ndarray) -> np.ndarray:
         """log10 PSD [log10((m/s^2)^2/Hz)] of an acceleration [m/s^2] over the band bins."""
@@ -97,18 +115,28 @@ class ModelSpectrum:
         from ..tangent import acceleration_sensitivities, log_psd_jacobian
         params = replace(self.parameters, dict(updates), source="calibration trial") if updates else self.parameters
         sens = acceleration_sensitivities(params, paths, self.drive, output_rate=self.rate, substeps=self.substeps,
-                                          newton_tol=self.newton_tol)
+                                          newton_tol=self.newton_tol, method=self.method)
         return log_psd_jacobian(sens.acceleration[self.first_sample:], sens.sensitivities[:, self.first_sample:],
                                 self.rate, bins=self.bins, floor=self.noise_floor, **self.welch)
 
     def exact_jacobian_refusal(self, paths) -> str | None:
         """Why the exact Jacobian (:meth:`exact_jacobian`) does not apply to ``paths`` here, or None."""
         from ..tangent import refusal
-        return refusal(self.parameters, paths, self.drive, output_rate=self.rate)
+        return refusal(self.parameters, paths, self.drive, output_rate=self.rate, method=self.method)
 
-    def __call__(self, updates: Mapping[str, float], full: bool = False):
-        """log10 PSD over the band (and, with ``full``, the rod acceleration [m/s^2])."""
-        acceleration = self.simulate(updates)["rod_acceleration"]
+    def centre(self, updates: Mapping[str, float], full: bool = False):
+        """(output, pattern): the output of :meth:`__call__` and the pattern that repeats this run's steps
+        (None with a fixed-step method), for the runs of a finite difference about ``updates``."""
+        result = self.simulate(updates)
+        return self._output(result, full), repeat_pattern(result)
+
+    def __call__(self, updates: Mapping[str, float], full: bool = False, pattern=None):
+        """log10 PSD over the band (and, with ``full``, the rod acceleration [m/s^2]); ``pattern``: the steps
+        of a centre run (:meth:`centre`) to repeat."""
+        return self._output(self.simulate(updates, pattern), full)
+
+    def _output(self, result, full: bool):
+        acceleration = result["rod_acceleration"]
         spectrum = self.log_psd_of(acceleration)
         return (spectrum, acceleration) if full else spectrum
 
@@ -148,6 +176,10 @@ class CalibrationProblem:
     newton_tol : float
         Newton tolerance of each model run; tight (1e-7) so that finite differences of the
         residual are smooth (docs/model.md, "Solver").
+    solver_method : str, optional
+        The solver's ``method`` of each model run (:func:`damperlab.simulate`; default its default).
+        With ``"esdirk3"`` the runs of each finite difference repeat its centre run's steps
+        (:class:`ModelSpectrum`).
     noise_floor : float
         One-sided PSD of the accelerometer's noise [(m/s^2)^2/Hz], white, added to the
         model's PSD (e.g. from the sensor's datasheet, or
@@ -158,7 +190,7 @@ class CalibrationProblem:
     def __init__(self, measurement: Measurement, parameters: Parameters | None = None, free=None, *,
                  band=(0.0, 500.0), discard: float = 0.5, fade_in: float = 0.1, welch: Mapping[str, Any] | None = None,
                  drive_channel: str | None = None, substeps: int | None = None, newton_tol: float = 1e-7,
-                 noise_floor: float = 0.0):
+                 noise_floor: float = 0.0, solver_method: str | None = None):
         self.parameters = parameters if parameters is not None else default_parameters()
         self.free = free_parameters(free)
         self.rate = float(self.parameters.test.output_rate)
@@ -212,7 +244,7 @@ class CalibrationProblem:
         self.n_samples = n_model
         substeps = DEFAULT_SUBSTEPS if substeps is None else int(substeps)
         self.model = ModelSpectrum(self.parameters, drive, self.rate, bins, first, self.welch, substeps,
-                                   float(newton_tol), float(noise_floor))
+                                   float(newton_tol), float(noise_floor), checked_method(solver_method))
 
     def _check_free_values(self):
         flat = leaves(self.parameters)
@@ -282,9 +314,19 @@ class CalibrationProblem:
                 "duration": self.n_samples / self.rate, "discard": self.discard, "fade_in": self.fade_in,
                 "band": list(self.band),
                 "bins": int(len(self.frequencies)), "welch": dict(self.welch), "substeps": self.model.substeps,
-                "newton_tol": self.model.newton_tol, "noise_floor": self.model.noise_floor,
+                "newton_tol": self.model.newton_tol, "solver_method": self.model.method, "noise_floor": self.model.noise_floor,
                 "parameter_set": self.parameters.name,
                 "free": [free.describe() for free in self.free]}
+
+
+def checked_method(method: str | None) -> str:
+    """The solver method of a problem's runs (None: the solver's default); InputError naming it if unknown."""
+    from ..solver import METHODS
+    if method is None:
+        return DEFAULT_METHOD
+    if method not in METHODS:
+        raise InputError(f"solver_method must be one of {', '.join(METHODS)}, got {method!r}")
+    return method
 
 
 def faded_replay(measurement: Measurement, channel: str, fade_in: float) -> ReplayDrive:

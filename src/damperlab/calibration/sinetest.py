@@ -24,7 +24,8 @@ import numpy as np
 from ..errors import InputError
 from ..measurement import Measurement, read_measurement
 from ..parameters import Parameters, replace
-from ..simulation import simulate
+from ..simulation import repeat_pattern, simulate
+from ..solver import DEFAULT_METHOD, EMBEDDED
 from .problem import _RUN_OPTIONS, DEFAULT_SUBSTEPS, DRIVE_CHANNELS, _check_informative, faded_replay
 
 LN10 = math.log(10.0)
@@ -45,6 +46,8 @@ class SineModel:
 
     Output: per kept harmonic (log10|Z_model|, arg Z_model/ln 10 unwrapped next to the
     measurement's) divided by the residuals' σ, so that data − output is the module's residual.
+    ``method`` is the solver's; a finite difference's runs repeat its centre's steps
+    (:meth:`centre`, ``pattern``) as :class:`~damperlab.calibration.problem.ModelSpectrum`'s do.
     """
 
     parameters: Parameters
@@ -58,6 +61,12 @@ class SineModel:
     sigma: np.ndarray  # σ of both residuals of each kept harmonic [log10]
     substeps: int
     newton_tol: float
+    method: str = DEFAULT_METHOD
+
+    @property
+    def adaptive(self) -> bool:
+        """Whether the runs' steps depend on the solution (then differences need the centre's pattern)."""
+        return self.method in EMBEDDED
 
     def data(self) -> np.ndarray:
         """The measured vector: (log10|Z|, arg Z/ln 10) per kept harmonic, over σ."""
@@ -84,7 +93,7 @@ class SineModel:
         from ..tangent import acceleration_sensitivities
         params = replace(self.parameters, dict(updates), source="calibration trial") if updates else self.parameters
         sens = acceleration_sensitivities(params, paths, self.drive, output_rate=self.rate, substeps=self.substeps,
-                                          newton_tol=self.newton_tol)
+                                          newton_tol=self.newton_tol, method=self.method)
         z = self.phasors(sens.acceleration)
         dz = np.array([self.phasors(s) for s in sens.sensitivities]).reshape(len(paths), len(z)).T / z[:, None]
         jac = np.stack([dz.real, dz.imag], axis=1) / (LN10 * self.sigma[:, None, None])  # (harmonics, 2, p)
@@ -93,12 +102,23 @@ class SineModel:
     def exact_jacobian_refusal(self, paths) -> str | None:
         """Why :meth:`exact_jacobian` does not apply to ``paths`` here, or None."""
         from ..tangent import refusal
-        return refusal(self.parameters, paths, self.drive, output_rate=self.rate)
+        return refusal(self.parameters, paths, self.drive, output_rate=self.rate, method=self.method)
 
-    def __call__(self, updates: Mapping[str, float], full: bool = False):
+    def _run(self, updates: Mapping[str, float], pattern=None):
         params = replace(self.parameters, dict(updates), source="calibration trial") if updates else self.parameters
-        acceleration = simulate(params, self.drive, output_rate=self.rate, substeps=self.substeps,
-                                newton_tol=self.newton_tol, **_RUN_OPTIONS)["rod_acceleration"]
+        return simulate(params, self.drive, output_rate=self.rate, substeps=self.substeps,
+                        newton_tol=self.newton_tol, method=self.method, pattern=pattern, **_RUN_OPTIONS)
+
+    def centre(self, updates: Mapping[str, float], full: bool = False):
+        """(output, pattern): :meth:`__call__`'s output and the pattern that repeats the run's steps (None with a
+        fixed-step method)."""
+        result = self._run(updates)
+        return self._output(result["rod_acceleration"], full), repeat_pattern(result)
+
+    def __call__(self, updates: Mapping[str, float], full: bool = False, pattern=None):
+        return self._output(self._run(updates, pattern)["rod_acceleration"], full)
+
+    def _output(self, acceleration, full: bool):
         z = self.phasors(acceleration)
         out = self.output_of(z)
         if not full:
@@ -107,7 +127,8 @@ class SineModel:
                      "phase": np.angle(z).tolist()}
 
 
-def sine_model(test, params: Parameters, n_unknowns: int, substeps, newton_tol) -> tuple[SineModel, Measurement]:
+def sine_model(test, params: Parameters, n_unknowns: int, substeps, newton_tol,
+               method: str = DEFAULT_METHOD) -> tuple[SineModel, Measurement]:
     """The :class:`SineModel` of a sine :class:`~damperlab.calibration.multitest.CalibrationTest`, and its
     measurement (read, at the model's rate)."""
     from ..fv.signals import fundamental_frequency
@@ -152,7 +173,8 @@ def sine_model(test, params: Parameters, n_unknowns: int, substeps, newton_tol) 
     measured = z[kept - 1]
     sigma = noise_amplitude / (np.abs(measured) * LN10)
     substeps = DEFAULT_SUBSTEPS if substeps is None else int(substeps)
-    model = SineModel(params, drive, rate, first, samples, f0, kept, measured, sigma, substeps, float(newton_tol))
+    model = SineModel(params, drive, rate, first, samples, f0, kept, measured, sigma, substeps, float(newton_tol),
+                      method)
     return model, measurement
 
 

@@ -388,8 +388,8 @@ def sensitivities(tests, golden: Parameters, paths, skipped, extra=(), *, step: 
     tasks = [{}]
     for f, up, down in zip(free, ups, downs):
         tasks += [{f.path: values[f.path] * 10.0 ** up}, {f.path: values[f.path] * 10.0 ** -down}]
-    with ModelPool(problem, workers) as pool:
-        outcomes = pool.map(tasks)
+    with ModelPool(problem, workers) as pool:  # the ± runs repeat the golden run's steps (ModelPool.map_about)
+        outcomes = pool.map_about(tasks)
     for task, (out, error) in zip(tasks, outcomes):
         if out is None:
             raise SimulationError(f"screen: the model run with {task or 'the golden values'} failed: {error}")

@@ -182,11 +182,12 @@ class FVProgramme:
         needed = math.ceil(self.steps_per_cycle * self.frequencies[index] / self.point_output_rate(index))
         return min(self.substeps, max(1, needed))
 
-    def simulate_point(self, params, index: int, **options):
+    def simulate_point(self, params, index: int, pattern=None, **options):
         """The sine test of point ``index`` on ``params`` (:func:`damperlab.simulate` at the point's rate, substeps
         and settling, with ``options``); a failed run at a rate lowered by ``samples_per_cycle`` is run again at
         ``output_rate`` (with the substeps ``steps_per_cycle`` gives there), and ``attrs["rate_note"]`` says so.
-        A ``newton_tol`` above 0 is the run's unless ``options`` give one."""
+        A ``newton_tol`` above 0 is the run's unless ``options`` give one.
+        ``pattern``: the steps of a centre run of this point to repeat (at the rate that run took)."""
         from ..errors import SimulationError
         from ..simulation import simulate
 
@@ -194,6 +195,12 @@ class FVProgramme:
         rate = self.point_output_rate(index)
         if self.newton_tol > 0:
             options = {"newton_tol": self.newton_tol, **options}
+        if pattern is not None:
+            duration = self.drive(index).duration
+            if len(pattern) != round(settle * rate) + round(duration * rate):  # the centre ran at output_rate
+                rate = self.output_rate
+            return simulate(params, self.drive(index), output_rate=rate, settle_time=settle, pattern=pattern,
+                            **options)
         try:
             return simulate(params, self.drive(index), output_rate=rate, substeps=self.point_substeps(index),
                             settle_time=settle, **options)

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..parameters import Parameters, derive
-from ..simulation import simulate
+from ..simulation import repeat_pattern, simulate
 from .characterise import PHASE_POINTS, STROKE_MARGIN
 from .programme import FVProgramme, load_programme
 from .signals import Reversals, analyse_cycle
@@ -36,8 +36,8 @@ def _options() -> dict:
     return {"accuracy_estimate": False} if "accuracy_estimate" in inspect.signature(simulate).parameters else {}
 
 
-def fv_peaks(params: Parameters, programme: FVProgramme | str = "quick", *,
-             method: str | None = None) -> dict[str, np.ndarray]:
+def fv_peaks(params: Parameters, programme: FVProgramme | str = "quick", *, method: str | None = None,
+             patterns=None, record: list | None = None) -> dict[str, np.ndarray]:
     """Peak forces [N] and velocities [m/s] per ladder point, rebound-positive, mean over the cycles.
 
     Parameters
@@ -48,6 +48,12 @@ def fv_peaks(params: Parameters, programme: FVProgramme | str = "quick", *,
         The ladder, or a preset name / TOML path; default ``"quick"`` (one cycle per point).
     method : str, optional
         The points' solver method (:func:`damperlab.simulate`'s ``method``); default simulate's.
+    patterns : sequence, optional
+        Per point, the steps of a centre run to repeat (``record`` of that run; None entries: the
+        point's own steps), so that a finite difference's runs take the centre's steps when the
+        solver's method chooses them (``"esdirk3"``).
+    record : list, optional
+        Appended, per point, the pattern that repeats its steps (None for a fixed-step method).
 
     Returns
     -------
@@ -74,7 +80,9 @@ def fv_peaks(params: Parameters, programme: FVProgramme | str = "quick", *,
     out["nominal_velocity"] = np.asarray(programme.velocities, dtype=float)
     options = _options() if method is None else {**_options(), "method": method}
     for i in range(programme.n_points):
-        result = programme.simulate_point(params, i, **options)
+        result = programme.simulate_point(params, i, None if patterns is None else patterns[i], **options)
+        if record is not None:
+            record.append(repeat_pattern(result))
         x, v, force = -result["stroke"], -result["stroke_velocity"], result["damper_force"]
         period = result.sample_rate / programme.frequencies[i]
         cycles = [analyse_cycle(x, v, force, k * period, (k + 1) * period, NO_REVERSALS, result.sample_rate,

@@ -63,7 +63,8 @@ def test_montecarlo_ladder_samples_slow_points_less_and_keeps_the_quick_peaks():
 
 def test_a_programme_newton_tolerance_reaches_the_runs_and_does_not_move_the_peaks():
     """``newton_tol`` 3e-4 (the montecarlo ladder's) instead of simulate's 1e-4: the peaks of the paper's damper move
-    < 2e-5 of their value (mc7 measured at most 5.5e-6 on 24 toleranced parts: benchmarks/mc_levers.py), and the runs
+    < 2e-5 of their value (on 24 toleranced parts their normalised deviations move <= 8.2e-5: python
+    benchmarks/mc_levers.py --parts 24 --rounds 1), and the runs
     do take it (the peaks are not the same bits); 0 keeps simulate's, bit for bit."""
     mc = load_programme("montecarlo")
     assert mc.newton_tol == 3e-4 and programme_from_dict(mc.to_dict()) == mc

@@ -46,7 +46,7 @@ MC_LADDER_METHOD = "sdirk3"  # the ladder's solver, named: esdirk3 redoes many o
 MC_SETTLE_TIME = 0.25  # [s] settling of a part's random test at most (the test's 0.5 s: 10 time constants of the
 # topmount mode): the levels are dB re the baseline's run with the same settling, and 0.25 s moves them at most
 # 0.0007 dB on 24 toleranced parts of the paper's damper, for 10 % fewer model evaluations
-# (benchmarks/app_latency.py --mc-ladder; tests/test_app_montecarlo_speed.py)
+# (python benchmarks/mc_levers.py --parts 24; tests/test_app_montecarlo_speed.py)
 
 
 def random_test_options(params: Parameters) -> dict:

@@ -80,8 +80,9 @@ class FVProgramme:
     newton_tol : float
         0 (default): the points run at :func:`damperlab.simulate`'s Newton tolerance. Above 0 (at
         most 1e-2): theirs, in units of each state's scale. At 3e-4 (the ``montecarlo`` preset) the
-        peaks of 24 toleranced parts of the paper's damper move at most 5.5e-6 of their value
-        against 1e-4, for 14 % fewer model evaluations (``benchmarks/app_latency.py --mc-ladder``).
+        normalised F–v deviations (deviation / tolerance) of 24 toleranced parts of the paper's
+        damper move at most 8.2e-5 against 1e-4, for 14 % fewer model evaluations of the ladder
+        (``python benchmarks/mc_levers.py --parts 24 --rounds 1``, session 11).
     name, description : str
         What the programme is.
 

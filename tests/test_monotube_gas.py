@@ -101,3 +101,20 @@ def test_gas_release_on_a_remote_reservoir_is_refused_naming_it():
     params = dl.replace(dl.load_parameters("remote_reservoir"), {"damper.gas.enabled": True})
     with pytest.raises(dl.InputError, match=r"remote reservoir.*gas \(damper.gas.enabled = true\)"):
         dl.simulate(dl.replace(params, {"test.duration": 0.2}), accuracy_estimate=False)
+
+
+def test_the_warm_up_summary_names_the_monotubes_own_chambers(fast):
+    """review7: ``damperlab warmup --params monotube`` (session 10 opened it to the monotube) printed "free gas at
+    the end, rebound / compression / reserve oil: ... / 0 mg": a monotube has no reserve oil (its charge is sealed
+    behind the floating piston). Its summary names the two working chambers only; the twin-tube's keeps three."""
+    import dataclasses
+
+    from damperlab.programmes import WarmUpTest
+
+    rms = np.ones(1)
+    mono = WarmUpTest(fast, fast, fast, ((0.0, 500.0),), rms, rms).summary()
+    assert "free gas at the end, rebound / compression oil: " in mono and "reserve" not in mono, mono
+    twin = dataclasses.replace(fast, parameters=dl.default_parameters(),
+                               attrs={**fast.attrs, "final_condition": {**fast.attrs["final_condition"],
+                                                                        "reserve_free_gas": 2e-9}})
+    assert "rebound / compression / reserve oil: " in WarmUpTest(twin, twin, twin, ((0.0, 500.0),), rms, rms).summary()

@@ -140,11 +140,13 @@ class WarmUpTest:
 
     def summary(self) -> str:
         start, end = self.warm.attrs["initial_condition"], self.warm.attrs["final_condition"]
+        # a monotube has no reserve oil: its charge is sealed behind the floating piston
+        chambers = ("rebound", "compression") + (("reserve",) if self.warm.parameters.damper.topology == "twin_tube"
+                                                 else ())
         lines = [f"warm-up: {start['temperature'] - 273.15:.1f} -> {end['temperature'] - 273.15:.1f} degC, free gas "
                  f"{start['free_gas'] * 1e6:.3g} -> {end['free_gas'] * 1e6:.3g} mg",
-                 "  free gas at the end, rebound / compression / reserve oil: " + " / ".join(
-                     f"{end[f'{chamber}_free_gas'] * 1e6:.3g}" for chamber in ("rebound", "compression", "reserve"))
-                 + " mg",
+                 f"  free gas at the end, {' / '.join(chambers)} oil: " + " / ".join(
+                     f"{end[f'{chamber}_free_gas'] * 1e6:.3g}" for chamber in chambers) + " mg",
                  "  free-gas drift within the test: " + ", ".join(f"{k} {100 * v:+.0f} %" for k, v in self.drift.items())]
         base = self.rms_baseline if self.rms_baseline is not None else np.full(len(self.bands), np.nan)
         lines.append(f"{'band [Hz]':>12} {'fixed-gas':>9} {'before':>9} {'after':>9} {'bef/fix':>8} {'aft/fix':>8} "

@@ -43,11 +43,18 @@ def _cache_dirs(sources: list[Path]) -> dict[Path, bool]:
     return dirs
 
 
+def compiled_sources(texts: dict) -> list:
+    """The sources (path → bytes) holding compiled code: a cached ``@jit`` function, or one compiled inline into
+    another file's (an ``njit(`` decorator, as :mod:`damperlab.physics.gas_exchange`'s), which numba's cache of that
+    other file does not check."""
+    return [p for p, text in texts.items() if b"@jit" in text or b"njit(" in text]
+
+
 def _drop_stale_caches(package: Path) -> None:
     """Drop numba's caches of this package unless they were written from the present sources."""
     try:
         texts = {p: p.read_bytes() for p in sorted(package.rglob("*.py"))}
-        sources = [p for p, text in texts.items() if b"@jit" in text]
+        sources = compiled_sources(texts)
         digest = hashlib.sha256(b"".join(texts[p] for p in sources)).hexdigest()
         for folder, used in _cache_dirs(sources).items():
             stamp = folder / STAMP

@@ -2,7 +2,7 @@
 "Temperature, gas release and emulsification").
 
 Pure laws over one chamber's oil, compiled inline into each topology's right-hand side (the twin-tube's
-:func:`damperlab.model._gas_rates`, the monotube's :func:`damperlab.topologies.monotube._gas_rates`). Henry's law
+:func:`damperlab.model._gas_rates`, the monotube's :func:`damperlab.topologies.monotube_gas.gas_rates`). Henry's law
 gives the saturation s = H·p [kg of gas per kg of oil] at the chamber's pressure p; the dissolved concentration c is
 one for all the oil (well mixed).
 """

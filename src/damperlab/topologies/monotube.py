@@ -19,6 +19,10 @@ flow q(p_reb − p_com, i) odd in Δp (a piston-mounted proportional valve; docs
 [m] and ``gas_volume`` [m^3], the position elements' and the valve's signals, then
 ``floating_piston_stop_force`` [N] (``damper.monotube.stops``: on the floating piston, +x into the gas). Equations and sources: docs/model.md, "Monotube".
 
+The names and indices of the states, signals and constants are :mod:`damperlab.topologies.monotube_layout`'s
+(imported here), the gas-release rates :mod:`damperlab.topologies.monotube_gas`'s, the packing of a set and its rest
+:mod:`damperlab.topologies.monotube_setup`'s.
+
 Forces (sign conventions of :mod:`damperlab.damper`): on the floating piston
 f_f = (p_com − p_g)·A − F_s·tanh(ẋ_f/v_s) (oil pushing it into the gas, the gas back, the seal
 friction against its motion relative to the tube), so m_f·(ẍ_tube + ẍ_f) = f_f; the tube carries
@@ -32,89 +36,24 @@ from __future__ import annotations
 from numba import njit
 
 from .. import damper, rig
-from .. import position as _position
 from ..drives import command_at
-from ..model import CONSTANTS as TWIN_CONSTANTS
-from ..model import SIGNALS as TWIN_SIGNALS
-from ..model import STATES as TWIN_STATES
-from ..model import SEMIACTIVE_SIGNALS, CompiledModel  # noqa: F401 - CompiledModel: the solver source imports it from here
+from ..model import CompiledModel  # noqa: F401 - the solver source imports it from here
 from ..model import blend_chunk
 from ..physics._jit import OPTIONS, jit
 from ..physics.contact import stop_contact
 from ..physics.friction import TANH, coulomb_force, lugre, tanh_friction
-from ..physics.gas_exchange import absorption, release
 from ..physics.position import bypass_from_constants, stop_from_constants
 from ..physics.semiactive import command_current, family_flow
 from ..physics.valves import pair_net_flow
+from .monotube_gas import gas_pressure, gas_rates
+# the layout (names and indices; topologies/monotube_layout.py), read here and by the other monotube modules
+from .monotube_layout import (_C_BYPASS, _C_FPS, _C_GAS, _C_LAW, _C_RES, _C_SA, _C_STOP, _C_TH,  # noqa: F401
+                              _FRICTION, _I, _S_E, _S_FPS, _S_GAS, _S_PCOM, _S_POWER, _S_PREB, _S_RES, _S_T,
+                              _S_VCOM, _S_VREB, _S_Z, _SEMIACTIVE, _SHARED_CONSTANTS, _SHARED_SIGNALS, CONSTANTS,
+                              GAS_CONSTANTS, GAS_STATES, N_CONSTANTS, N_SIGNALS, N_STATES, RESERVOIR_SIGNALS,
+                              SIGNAL_NAMES, SIGNALS, STATES, STOP_SIGNALS, THERMAL_CONSTANTS)
 
-THERMAL_CONSTANTS = ("thermal_state", "model_temperature", "gas_constant_over_molar_mass", "inverse_heat_capacity",
-                     "heat_conductance", "ambient_temperature", "other_tables", "semiactive_flow_factor",
-                     "gas_reference_volume")
-#: the gas-release physics (damper.gas; damperlab.topologies.monotube_condition.model_at): on/off, Henry's law's
-#: gas mass per oil volume per pascal, 1/τ_rel, 1/τ_abs and the free gas that stays (the fixed model's fraction)
-GAS_CONSTANTS = ("gas_states", "bunsen_mass", "release_rate", "absorption_rate", "nuclei_fraction")
-#: the gas-release physics' states after the temperature: each working chamber's free nitrogen, the dissolved [kg]
-GAS_STATES = ("rebound_free_gas", "compression_free_gas", "dissolved_gas")
-_SEMIACTIVE = ("semiactive_tables", "semiactive_time_constant", "semiactive_current", "semiactive_state")
-_SHARED_SIGNALS, _SHARED_CONSTANTS = 38, 43  # the twin-tube's first signals and constants (its later ones are its own)
-STATES = (*TWIN_STATES[:11], "floating_piston_position", "floating_piston_velocity")
-N_STATES = len(STATES)  # then, under the LuGre friction law, the bristle deflection; then the solenoid's current
-_FRICTION = ("friction_law", "breakaway_ratio", "stribeck_velocity", "bristle_stiffness", "bristle_damping",
-             "seal_viscous", "seal_pressure_area", "side_friction")  # the twin-tube's, in its order
-#: the floating piston's stops' force on it (+x, into the gas; damper.monotube.stops; simulate drops it without them)
-STOP_SIGNALS = ("floating_piston_stop_force",)
-#: the remote reservoir's oil pressure, behind its valve (damper.monotube.reservoir; simulate drops it without one)
-RESERVOIR_SIGNALS = ("reservoir_oil_pressure",)
-SIGNALS = {**dict(list(TWIN_SIGNALS.items())[:_SHARED_SIGNALS]), "floating_piston_position": "m", "gas_volume": "m^3",
-           **_position.SIGNALS, **{name: TWIN_SIGNALS[name] for name in SEMIACTIVE_SIGNALS}, STOP_SIGNALS[0]: "N",
-           "bristle_deflection": "m", "friction_stored_energy": "J",  # the friction's bristles (LuGre; 0 under tanh)
-           RESERVOIR_SIGNALS[0]: "Pa",
-           "oil_temperature": "K",  # the thermal model's (damper.thermal; simulate drops it with the model off)
-           # the nitrogen's (the twin-tube's names; constant without damper.gas): free gas over the gas-free oil, each
-           # working chamber's free-gas mass fraction of its emulsion, the dissolved gas
-           "free_gas_ratio": "1", "rebound_gas_fraction": "1", "compression_gas_fraction": "1",
-           "dissolved_gas_mass": "kg"}
-SIGNAL_NAMES = tuple(SIGNALS)
-N_SIGNALS = len(SIGNAL_NAMES)
-#: the twin-tube's constants (the reserve's read as the gas chamber's), then the floating piston's
-CONSTANTS = (*TWIN_CONSTANTS[:_SHARED_CONSTANTS], "floating_piston_mass", "floating_piston_friction", "floating_piston_velocity",
-             "polytropic_index", "gas_volume0", "gas_pressure0", *_position.CONSTANTS, *_SEMIACTIVE,
-             # the floating piston's stops (damper.monotube.stops; 0: none): positions x_f of contact, k, c
-             "floating_piston_stops", "stop_gas_side_position", "stop_oil_side_position", "stop_stiffness",
-             "stop_damping",
-             # the rod seal's friction law (damper.friction; docs/model.md, "Friction"): the twin-tube's constants
-             *_FRICTION,
-             # the remote reservoir (damper.monotube.reservoir; 0: none): the floating piston's area in its canister,
-             # the canister's oil volume at x_f = 0 and the index of its oil mass in the state vector
-             "remote_reservoir", "reservoir_area", "reservoir_oil_volume0", "reservoir_state",
-             # the thermal model (damper.thermal; damperlab.topologies.monotube_condition.model_at): the temperature's
-             # index in the state (0: none), the laws' temperature, R/M, 1/C, h·A, the air's temperature, whether the
-             # valve tables are carried to each model's temperature, the semi-active valve's flow factor, and the gas
-             # volume V_ref its polytropic law is taken about (p_g = gas_pressure0·(V_ref/V)^n; V0 with the model off)
-             *THERMAL_CONSTANTS, *GAS_CONSTANTS)
-_I = {name: i for i, name in enumerate(CONSTANTS)}
-_C_SA = _I["semiactive_tables"]  # the semi-active valve's constants follow it (tau, held current, state index)
-_C_STOP, _C_BYPASS = _I["rebound_stop"], _I["bypass"]  # each element's constants follow (damperlab.position)
-_C_FPS = _I["floating_piston_stops"]  # the stops' constants follow it in this order
-_S_FPS = SIGNAL_NAMES.index(STOP_SIGNALS[0])
-_C_LAW = _I["friction_law"]  # the friction constants follow it in the twin-tube's order
-_S_Z, _S_E = SIGNAL_NAMES.index("bristle_deflection"), SIGNAL_NAMES.index("friction_stored_energy")
-_C_RES = _I["remote_reservoir"]  # the reservoir's constants follow it in this order
-_S_RES = SIGNAL_NAMES.index(RESERVOIR_SIGNALS[0])
-_C_TH = _I["thermal_state"]  # the thermal model's constants follow it in the order of THERMAL_CONSTANTS
-_S_POWER, _S_T = SIGNAL_NAMES.index("dissipated_power"), SIGNAL_NAMES.index("oil_temperature")
-_C_GAS = _I["gas_states"]  # the gas-release constants follow it in the order of GAS_CONSTANTS
-_S_GAS = SIGNAL_NAMES.index("free_gas_ratio")  # then the chambers' fractions and the dissolved gas
-_S_VREB, _S_VCOM, _S_PREB, _S_PCOM = (SIGNAL_NAMES.index(name) for name in (
-    "rebound_volume", "compression_volume", "rebound_pressure", "compression_pressure"))
-N_CONSTANTS = len(CONSTANTS)
 _inline = njit(inline="always", **OPTIONS)
-
-
-@jit
-def gas_pressure(volume, volume0, pressure0, index):
-    """Gas chamber pressure [Pa] at ``volume`` [m^3]: p0·(V0/V)^n."""
-    return pressure0 * (volume0 / volume) ** index
 
 
 @_inline
@@ -386,51 +325,9 @@ def evaluate(t, y, c, tx, ty, td, tn, scales, t0, dt, xs, vs, dy, sig):
     dy[i_t] = (buffer[_S_POWER] - work[_C_TH + 4] * (temperature - work[_C_TH + 5])) * work[_C_TH + 3]
     buffer[_S_T] = temperature
     if gas:
-        _gas_rates(work, y, dy, buffer, i_t + 1)
+        gas_rates(work, y, dy, buffer, i_t + 1)
     for k in range(sig.shape[0]):
         sig[k] = buffer[k]
-
-
-@_inline
-def _gas_rates(c, y, dy, sig, i_g):
-    """The nitrogen's rates [kg/s] into dy[i_g:i_g + 3] (the rebound and compression chambers' free gas, the
-    dissolved) and the chambers' emulsion (dy[4], dy[5]), and its signals, from the blended constants ``c`` and the
-    signals ``sig`` of the state; docs/model.md, "Monotube", "Gas release".
-
-    The twin-tube's laws (:mod:`damperlab.physics.gas_exchange`) over the monotube's two oil chambers: the oil holds
-    the dissolved gas at one concentration (well mixed) and releases its excess over Henry's saturation at each
-    chamber's pressure into that chamber's bubbles; bubbles above the nuclei re-dissolve into under-saturated oil; the
-    piston-side flow (piston valve, groove, semi-active valve: the emulsion mass flow of dy[4]) carries the gas
-    fraction of the chamber it leaves. The gas behind the floating piston is sealed from the oil. The three rates sum
-    to zero: the oil's nitrogen is conserved.
-    """
-    m_reb = y[4]
-    m_com = y[5]
-    free0 = y[i_g]
-    free1 = y[i_g + 1]
-    f_piston = -dy[4]  # the emulsion mass flow rebound -> compression chamber (before the release terms)
-    x0 = c[3]
-    x1 = c[41]
-    g_piston = (x0 if f_piston > 0.0 else x1) * f_piston
-    oil = m_reb - free0 + (m_com - free1)
-    dissolved = y[i_g + 2] / oil  # concentration [kg/kg]
-    henry = c[_C_GAS + 1] / c[1]  # saturation per oil mass per pascal
-    s0 = henry * sig[_S_PREB]
-    s1 = henry * sig[_S_PCOM]
-    nuclei = c[_C_GAS + 4]
-    rel0 = release(m_reb - free0, dissolved, s0, c[_C_GAS + 2])
-    rel1 = release(m_com - free1, dissolved, s1, c[_C_GAS + 2])
-    abs0 = absorption(free0, nuclei * m_reb, dissolved, s0, c[_C_GAS + 3])
-    abs1 = absorption(free1, nuclei * m_com, dissolved, s1, c[_C_GAS + 3])
-    dy[i_g] = rel0 - abs0 - g_piston
-    dy[i_g + 1] = rel1 - abs1 + g_piston
-    dy[i_g + 2] = abs0 + abs1 - rel0 - rel1
-    dy[4] += rel0 - abs0
-    dy[5] += rel1 - abs1
-    sig[_S_GAS] = (free0 + free1) / oil
-    sig[_S_GAS + 1] = x0
-    sig[_S_GAS + 2] = x1
-    sig[_S_GAS + 3] = y[i_g + 2]
 
 
 _evaluate_inline = _inline(getattr(evaluate, "py_func", evaluate))

@@ -36,7 +36,7 @@ from ..errors import SimulationError
 from ..model import CompiledModel
 from ..parameters import Parameters, derive
 from ..physics.oil import NORMAL_TEMPERATURE, saturation_mass_ratio
-from .monotube import _I, GAS_STATES, N_CONSTANTS, N_SIGNALS, N_STATES
+from .monotube_layout import _I, GAS_STATES, N_CONSTANTS, N_SIGNALS, N_STATES
 from .monotube_setup import compile_parameters, equilibrium_state, floating_piston_area
 
 TEMPERATURE_SCALE = 1.0

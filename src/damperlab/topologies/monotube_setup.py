@@ -22,7 +22,8 @@ from ..model import CompiledModel, rest_spool
 from ..model import compile_parameters as compile_twin_tube
 from ..parameters import Parameters, derive
 from ..physics.fluid import emulsion_specific_volume
-from .monotube import _FRICTION, _SEMIACTIVE, _SHARED_CONSTANTS, CONSTANTS, N_STATES, gas_pressure
+from .monotube_gas import gas_pressure
+from .monotube_layout import _FRICTION, _SEMIACTIVE, _SHARED_CONSTANTS, CONSTANTS, N_STATES
 
 
 def floating_piston_area(params: Parameters) -> float:

@@ -45,3 +45,14 @@ def test_simulate_takes_the_methods_own_default_substeps():
     assert runs["sdirk3"].attrs["substeps"] == 5
     explicit = dl.simulate(p, drive, settle_time=0.01, method="esdirk3", substeps=2, accuracy_estimate=False)
     assert (explicit["rod_acceleration"] == runs["esdirk3"]["rod_acceleration"]).all()
+
+
+def test_esdirk3_takes_three_with_the_condition_on():
+    """Lead's decision on gas7's figures: with thermal or gas on esdirk3 at 2 misses 0.02 dB (0.031-0.041)."""
+    from damperlab.programmes import with_physics
+
+    p = dl.default_parameters()
+    for on in (with_physics(p), with_physics(p, gas=False), with_physics(p, thermal=False)):
+        assert default_substeps(on, "esdirk3") == 3 and default_substeps(on, "sdirk3") == 5
+    reservoir = dl.replace(dl.load_parameters("remote_reservoir"), {"damper.thermal.enabled": True})
+    assert default_substeps(reservoir, "esdirk3") == 4  # the larger of the two

@@ -134,6 +134,19 @@ def test_the_monotube_runs_within_the_stated_accuracy(mono):
     assert newton < 0.015, newton
 
 
+def test_the_monotubes_esdirk3_default_holds_issue_23s_accuracy_on_the_seed_where_two_substeps_did_not(mono):
+    """topology.ESDIRK_SUBSTEPS['monotube'] = 3 (topo7, benchmarks/monotube.py --accuracy): on drive seed 1 of the
+    10 s paper test esdirk3 at 2 substeps gives 0.0214 dB against sdirk3 at 32 substeps, newton_tol 1e-9, over the
+    issue's 0.02 dB; at 3, 0.0135 dB (sdirk3 at its 6: 0.0229 dB)."""
+    p = dl.replace(mono, {"test.seed": 1})
+    drive = RandomDrive.from_test(p.test)
+    run = _quiet(p, drive, method="esdirk3", accuracy_estimate=False)
+    tight = _quiet(p, drive, substeps=32, newton_tol=1e-9, method="sdirk3", accuracy_estimate=False)
+    assert run.attrs["substeps"] == 3
+    err = psd_difference_db(run["rod_acceleration"], tight["rod_acceleration"])
+    assert err <= 0.02, err
+
+
 def test_physics_the_monotube_does_not_have_is_refused(mono):
     """The gas-release physics with a remote reservoir (the plain monotube's: tests/test_monotube_gas.py)."""
     params = dl.replace(dl.load_parameters("remote_reservoir"), {"damper.gas.enabled": True})

@@ -106,3 +106,86 @@ def test_a_profiled_change_is_stated_one_sided_and_moved():
     assert 10 ** (KNEE - 0.01) - 1 < out.lower < 10 ** KNEE - 1, out.lower
     # a knee below the smallest change called moved is not stated as moved
     assert not profiled(c, profile(sens, values, "pa", 9.0), min_change=0.10).moved
+
+
+class _Turning:
+    """A stand-in whose other parameter's column turns with the profiled one (benchmark case 4: the gas
+    charge's and the bleeds' effects change with the oil volume, the gas volume shrinking): ``pb`` acts
+    as b·(1 + K·pa), nearly parallel to ``pa``'s a; data = the truth + unit noise."""
+
+    K = 3.0
+
+    def __init__(self, truth: dict, seed: int, m: int = 80):
+        rng = np.random.default_rng(2000 + seed)
+        x = np.linspace(0.0, 1.0, m)
+        self.a = 300.0 * (1.0 + x) / math.sqrt(m)
+        self.b = 300.0 * (1.0 + x + 0.3 * np.cos(5.0 * x)) / math.sqrt(m)
+        self.data = self.output(truth) + rng.standard_normal(m)
+
+    def output(self, d: dict) -> np.ndarray:
+        pa, pb = d.get("pa", 0.0), d.get("pb", 0.0)
+        return self.a * pa + self.b * pb * (1.0 + self.K * pa)
+
+    model, residual_of = _Knee.model, _Knee.residual_of
+
+
+def _least(problem, fixed_pa=None):
+    """The least-squares fit (both free, or ``pa`` held), by hand: pb is linear given pa."""
+    def cost(pa):
+        column = problem.b * (1.0 + problem.K * pa)
+        r = problem.data - problem.a * pa
+        pb = float(column @ r / (column @ column))
+        return float(np.sum((r - column * pb) ** 2)), pb
+
+    if fixed_pa is not None:
+        return cost(fixed_pa)[0]
+    pa = optimize.minimize_scalar(lambda d: cost(d)[0], bounds=(-0.3, 0.3), method="bounded",
+                                  options={"xatol": 1e-10}).x
+    return {"pa": 10.0 ** pa, "pb": 10.0 ** cost(pa)[1]}
+
+
+def _turning_sens(problem) -> Sensitivities:
+    """The screen's slopes at the golden values (δ = 0): a and b, the turn K·pa unseen."""
+    free = tuple(SimpleNamespace(path=p, lower=0.5, upper=2.0, transform="log10") for p in ("pa", "pb"))
+    return Sensitivities(["pa", "pb"], {"pa": 1.0, "pb": 1.0}, free, -np.column_stack([problem.a, problem.b]),
+                         np.zeros((problem.a.size, 2)), problem.residual_of(problem.model({})), 0.15, {}, 5, 0.0, problem)
+
+
+def test_profile_follows_a_turning_valley():
+    """The others are re-fitted at each point of the profile: its interval is the exact profile's
+    (pb re-fitted by least squares at each pa) and holds the truth as often as the level says. One
+    Gauss–Newton step along the golden estimate's slopes (before: benchmark case 4's oil volume +19.7 %
+    named [+20.1, +22.3] %) left S too high off the estimate. Measured over these 100 seeds (t = 3.84):
+    66/100 held before, 96/100 now (the exact profile's 96/100); mean half-width 0.0155 decades before,
+    0.0328 now, 0.0327 exact."""
+    t, truth = float(stats.chi2.isf(0.05, 1)), {"pa": 0.08, "pb": 0.05}
+    hits = 0
+    for seed in range(100):
+        problem = _Turning(truth, seed)
+        sens = _turning_sens(problem)
+        values = _least(problem)
+        pr = profile(sens, values, "pa", t)
+        hits += pr["lower"] <= truth["pa"] <= pr["upper"]
+        if seed < 5:  # each bound where the exact profile crosses t (within the halvings' resolution)
+            least = _least(problem, math.log10(values["pa"]))
+            for bound in (pr["lower"], pr["upper"]):
+                assert abs(_least(problem, bound) - least - t) < 0.5, (seed, bound)
+    assert hits >= 88, hits
+
+
+def test_the_refitted_profile_does_not_depend_on_its_devices(monkeypatch):
+    """The re-fit's steps, tolerance and local difference step are numerical devices: finer settings
+    move the bounds by less than the halvings' resolution ((bound − estimate)/points/2**halvings)."""
+    import damperlab.diagnosis.profile as mod
+
+    problem = _Turning({"pa": 0.08, "pb": 0.05}, 7)
+    sens, values = _turning_sens(problem), _least(problem)
+    found = []
+    for adjust, tolerance, step in ((6, 0.01, math.log10(1.01)), (12, 0.001, math.log10(1.002))):
+        monkeypatch.setattr(mod, "ADJUST", adjust)
+        monkeypatch.setattr(mod, "ADJUST_TOLERANCE", tolerance)
+        monkeypatch.setattr(mod, "LOCAL_STEP", step)
+        pr = profile(sens, values, "pa", 3.84)
+        found.append((pr["lower"], pr["upper"]))
+    resolution = (math.log10(2.0) - math.log10(values["pa"])) / mod.POINTS / 2 ** mod.BISECTIONS
+    assert all(abs(a - b) <= 2 * resolution for a, b in zip(*found)), (found, resolution)

@@ -11,8 +11,16 @@ statistic does (the profile-likelihood interval of Gaussian residuals):
 δ = log10(θ/θ_golden), and the interval is {δ : S(δ) − S_min ≤ t}, t the chi-square quantile of
 one degree of freedom at the simultaneous level over every parameter searched (the refit's
 other intervals are simultaneous the same way). Each S(δ) is an exact model run, the other
-parameters re-adjusted by :data:`ADJUST` Gauss–Newton steps along the screen's slopes
-(each one run; the smallest sum of squares met is kept). The interval is searched from the
+parameters re-adjusted by Gauss–Newton steps (each one run; the smallest sum of squares met is
+kept) until a step lowers S by less than :data:`ADJUST_TOLERANCE`, at most :data:`ADJUST`, along
+their local Jacobian at the estimate (forward differences of :data:`LOCAL_STEP`, one run each),
+each point started from the others' values at the nearest point already profiled. Not the
+screen's slopes (secants of ±15 % at the golden estimate): on benchmark case 4 (oil volume
++19.7 % alone) one step along them left S(truth) − S_min at 15–20 against 4.8 with the others
+re-fitted by least squares, so the interval, [+20.1, +22.3] % for a refit at +21.3 %, missed the
+truth; the gas charge's and the bleeds' columns turn with the oil volume (the gas volume shrinks).
+A re-adjustment can only lower S towards its true minimum, so the interval is the true profile's
+or narrower, never wider. The interval is searched from the
 estimate to each of the parameter's refit bounds on :data:`POINTS` points (again from the least
 point found, if the estimate lies outside the interval), and each crossing of t refined by
 :data:`BISECTIONS` halvings; a side on which S stays within t up to the bound is
@@ -30,7 +38,10 @@ from .separation import identical
 
 POINTS = 8  # points of the profile from the estimate to each bound [-]
 BISECTIONS = 8  # halvings of each crossing: (bound − estimate)/POINTS/2**8, ~0.15 % of a ×2 range [-]
-ADJUST = 1  # Gauss–Newton steps of the other refit parameters at each point of the profile [-]
+ADJUST = 6  # most Gauss–Newton steps of the other refit parameters at each point of the profile [-]
+ADJUST_TOLERANCE = 0.01  # a step lowering S by less ends them [noise units; the quantile t is ~4-15]
+LOCAL_STEP = math.log10(1.01)  # forward difference of the others' local Jacobian at the estimate [decades]
+NEAR_ADJUST = 1  # Gauss–Newton steps along the screen's slopes in a member's cheap check before its profile [-]
 
 
 def profile(sens, values: dict, path: str, threshold: float, *, fixed=()) -> dict:
@@ -46,27 +57,31 @@ def profile(sens, values: dict, path: str, threshold: float, *, fixed=()) -> dic
     estimate = math.log10(values[path] / golden)
     lower, upper = sens.bounds[k]
     others = [p for p in values if p != path and p in sens.paths and p not in fixed]
-    cols = [sens.paths.index(p) for p in others]
-    slope = sens.slope[:, cols]
-    limits = [sens.bounds[j] for j in cols]
-    runs, points = [0], []
+    limits = [sens.bounds[sens.paths.index(p)] for p in others]
+    runs, points, started = [0], [], {}  # started: {δ: the others' values [decades] where its point ended}
+    slope = _local_jacobian(sens, values, others, limits, runs) if others else None
 
     def at(d: float) -> float:
-        trial = {**values, path: golden * 10.0 ** d}
-        best = math.inf
-        for step in range(ADJUST + 1 if others else 1):
+        near = min(started, key=lambda e: abs(e - d), default=None)  # continuation: the nearest point's others
+        x = np.array(started[near]) if near is not None else \
+            np.array([math.log10(values[p] / sens.values[p]) for p in others])
+        best, last, kept = math.inf, math.inf, x.copy()
+        for _ in range(ADJUST + 1 if others else 1):
             try:
-                r = sens.residual_at(trial)
+                r = sens.residual_at({**values, **{p: sens.values[p] * 10.0 ** float(v) for p, v in zip(others, x)},
+                                      path: golden * 10.0 ** d})
             except (SimulationError, ParameterError):  # a run that fails or a set refused: no point
                 break
             runs[0] += 1
-            best = min(best, float(r @ r))
-            if step == ADJUST or not others:
+            ss = float(r @ r)
+            if ss < best:
+                best, kept = ss, x.copy()
+            if not others or last - ss < ADJUST_TOLERANCE:  # converged, or the step did not lower S
                 break
-            move = np.linalg.lstsq(slope, -r, rcond=None)[0]
-            for p, j, m, (lo, hi) in zip(others, cols, move, limits):
-                now = math.log10(trial[p] / sens.values[p])
-                trial[p] = sens.values[p] * 10.0 ** min(max(now + float(m), lo), hi)
+            last = min(last, ss)
+            x = kept + np.linalg.lstsq(slope, -r, rcond=None)[0]
+            x = np.clip(x, [lo for lo, _ in limits], [hi for _, hi in limits])
+        started[d] = kept
         points.append((d, best))
         return best
 
@@ -100,6 +115,26 @@ def profile(sens, values: dict, path: str, threshold: float, *, fixed=()) -> dic
             "open": "both" if len(opened) == 2 else opened[0] if opened else "",
             "estimate": estimate, "minimum": minimum, "threshold": float(threshold),
             "searched": (lower, upper), "runs": runs[0], "points": sorted(points)}
+
+
+def _local_jacobian(sens, values: dict, others: list, limits: list, runs: list) -> np.ndarray:
+    """∂ε/∂log10 θ of ``others`` at ``values`` (forward differences of :data:`LOCAL_STEP`, backward at an upper
+    bound) [noise units per decade]; where a run fails or the set refuses the value, the screen's slope."""
+    x = {p: math.log10(values[p] / sens.values[p]) for p in others}
+    steps = [LOCAL_STEP if x[p] + LOCAL_STEP <= hi else -LOCAL_STEP for p, (_, hi) in zip(others, limits)]
+    columns = [sens.slope[:, sens.paths.index(p)] for p in others]
+    try:
+        base = sens.residual_at(values)
+    except (SimulationError, ParameterError):
+        return np.column_stack(columns)
+    runs[0] += 1
+    for j, (p, h) in enumerate(zip(others, steps)):
+        try:
+            columns[j] = (sens.residual_at({**values, p: sens.values[p] * 10.0 ** (x[p] + h)}) - base) / h
+        except (SimulationError, ParameterError):
+            continue
+        runs[0] += 1
+    return np.column_stack(columns)
 
 
 def _relative(decades: float) -> float:
@@ -162,7 +197,7 @@ def _near(sens, c, values: dict, path: str, start: float) -> float:
     its golden value, the refit's other parameters at ``values``, a bounded line search of exact runs
     over ±:data:`~damperlab.diagnosis.members.SCAN_SPACING` of ``start`` (the exact scan's neighbours;
     to :data:`~damperlab.diagnosis.members.MEMBER_TOLERANCE`, at most
-    :data:`~damperlab.diagnosis.members.MEMBER_RUNS` runs), then :data:`ADJUST` Gauss–Newton steps of
+    :data:`~damperlab.diagnosis.members.MEMBER_RUNS` runs), then :data:`NEAR_ADJUST` Gauss–Newton steps of
     the others along the screen's slopes: a cheap check before a member is profiled."""
     from scipy.optimize import minimize_scalar
 
@@ -191,7 +226,7 @@ def _near(sens, c, values: dict, path: str, start: float) -> float:
         if found.fun < best:
             x, best = float(found.x), float(found.fun)
     adjusted = dict(trial)
-    for _ in range(ADJUST if others and math.isfinite(best) else 0):
+    for _ in range(NEAR_ADJUST if others and math.isfinite(best) else 0):
         r = run(x, adjusted)
         if r is None:
             break
@@ -237,4 +272,4 @@ def member_equivalents(sens, c, values: dict, threshold: float, members: dict, m
     return out
 
 
-__all__ = ["ADJUST", "BISECTIONS", "POINTS", "member_equivalents", "profile", "profile_rows", "profiled"]
+__all__ = ["ADJUST", "ADJUST_TOLERANCE", "BISECTIONS", "LOCAL_STEP", "POINTS", "member_equivalents", "profile", "profile_rows", "profiled"]

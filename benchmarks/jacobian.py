@@ -36,8 +36,15 @@ log-PSD Jacobian), and the sensitivity loop at 0, 1, 2, p directions against the
 in a calibration's iterations); ``--timing-only`` skips the check. Against another tree's code,
 alternating processes: ``PYTHONPATH=<other>/src python benchmarks/jacobian.py --timing-only --fresh``.
 
+``--method esdirk3`` (with ``--substeps``, default 2 for it): the centre run is the adaptive one
+(intervals redone where the embedded estimate is large); its step pattern
+(:func:`damperlab.step_pattern`) is then given to the exact Jacobian and to every central-difference
+run, as a calibration does (docs/model.md, "Finite-difference Jacobians on the centre run's
+steps"); the ratio sets the Jacobian on that pattern against one adaptive run (the run whose
+pattern it takes, which a calibration has made anyway).
+
 Usage: python benchmarks/jacobian.py [--paths a,b,...] [--tol 1e-8] [--runs 5] [--duration 10] [--profile]
-[--timing-only] [--fresh] [--tols 1e-8,1e-7,1e-4]
+[--timing-only] [--fresh] [--tols 1e-8,1e-7,1e-4] [--method esdirk3 [--substeps 2]]
 """
 
 from __future__ import annotations
@@ -49,6 +56,8 @@ import time
 import numpy as np
 
 import damperlab as dl
+from damperlab.simulation import step_pattern
+from damperlab.solver import DEFAULT_METHOD, EMBEDDED, METHODS
 from damperlab.spectra import welch_psd
 from damperlab.tangent.jacobian import acceleration_sensitivities, log_psd_jacobian
 
@@ -75,7 +84,12 @@ def main() -> None:
     ap.add_argument("--fresh", action="store_true",
                     help="a new parameter set (same values) for every timed call: nothing kept per set")
     ap.add_argument("--tols", default=None, help="Newton tolerances of the timings (default: --tol and 1e-4)")
+    ap.add_argument("--method", default=None, help="solver method (default the solver's; module notes)")
+    ap.add_argument("--substeps", type=int, default=None,
+                    help="solver steps per output sample (default the topology's; 2 with --method esdirk3)")
     args = ap.parse_args()
+    if args.method in EMBEDDED and args.substeps is None:
+        args.substeps = 2
     paths = args.paths.split(",")
     if args.profile:
         return profile(paths, args)
@@ -87,23 +101,41 @@ def main() -> None:
     f = welch_psd(np.zeros(int(round(drive.duration * rate))), rate, **WELCH)[0]
     bins = (f > 0) & (f <= 500.0)
 
-    def log_psd(p):
-        acc = dl.simulate(p, drive, newton_tol=args.tol, accuracy_estimate=False)["rod_acceleration"]
-        return log_psd_jacobian(acc, np.zeros((1, acc.size)), rate, bins=bins, **WELCH)[0]
-
     if not args.timing_only:
-        check(params, paths, drive, args.tol, bins, log_psd)
+        check(params, paths, drive, args.tol, bins, args)
     timings(params, paths, drive, rate, bins, args)
 
 
-def check(params, paths, drive, tol, bins, log_psd) -> None:
+def solver(args, tol) -> dict:
+    """The runs' solver options (``method``, ``substeps`` when given) at Newton tolerance ``tol``."""
+    return {"newton_tol": tol, **({"method": args.method} if args.method else {}),
+            **({"substeps": args.substeps} if args.substeps else {})}
+
+
+def centre_pattern(params, drive, options):
+    """The centre run's step pattern (an adaptive method), else None: what the Jacobians repeat (module notes)."""
+    if options.get("method") not in EMBEDDED:
+        return None
+    return step_pattern(dl.simulate(params, drive, accuracy_estimate=False, **options))
+
+
+def check(params, paths, drive, tol, bins, args) -> None:
     """Exact against central differences (module notes)."""
     rate = params.test.output_rate
-    sens = acceleration_sensitivities(params, paths, drive, newton_tol=tol)  # compiles
+    options = solver(args, tol)
+    pattern = centre_pattern(params, drive, options)
+    on = {"pattern": pattern} if pattern is not None else {}
+
+    def log_psd(p):
+        acc = dl.simulate(p, drive, accuracy_estimate=False, **options, **on)["rod_acceleration"]
+        return log_psd_jacobian(acc, np.zeros((1, acc.size)), rate, bins=bins, **WELCH)[0]
+
+    sens = acceleration_sensitivities(params, paths, drive, **options, **on)  # compiles
     _, exact = log_psd_jacobian(sens.acceleration, sens.sensitivities, rate, bins=bins, **WELCH)
     steps = (1e-3, 1e-4, 1e-5)
     print(f"{drive.duration:g} s random test, {np.count_nonzero(bins)} bins (0, 500] Hz, Newton tolerance "
-          f"{tol:g}; max over the bins of |exact - central| / max |central|, central step ±h·θ")
+          f"{tol:g}{_solver_words(args, pattern)}; max over the bins of |exact - central| / max |central|, "
+          "central step ±h·θ")
     print(f"{'parameter':40s} {'max |dlogPSD/dθ|':>17s}" + "".join(f"{f'h={h:g}':>10s}" for h in steps)
           + f"{'best':>10s}")
     worst = 0.0
@@ -127,25 +159,31 @@ def timings(params, paths, drive, rate, bins, args) -> None:
     first = paths[0]
     tols = [float(t) for t in args.tols.split(",")] if args.tols else [args.tol, 1e-4]
     for tol in tols:
-        acceleration_sensitivities(params, paths, drive, newton_tol=tol)
-        dl.simulate(params, drive, newton_tol=tol, accuracy_estimate=False)
+        options = solver(args, tol)
+        pattern = centre_pattern(params, drive, options)
+        on = {"pattern": pattern} if pattern is not None else {}
+        acceleration_sensitivities(params, paths, drive, **options, **on)
+        dl.simulate(params, drive, accuracy_estimate=False, **options)
         jac, run, evals = [], [], []
         for _ in range(args.runs):
             p = dl.replace(params, {first: value_at(params, first)}) if args.fresh else params
             t = time.process_time()
-            sens = acceleration_sensitivities(p, paths, drive, newton_tol=tol)
+            sens = acceleration_sensitivities(p, paths, drive, **options, **on)
             log_psd_jacobian(sens.acceleration, sens.sensitivities, rate, bins=bins, **WELCH)
             jac.append(time.process_time() - t)
             t = time.process_time()
-            dl.simulate(p, drive, newton_tol=tol, accuracy_estimate=False)
+            dl.simulate(p, drive, accuracy_estimate=False, **options)
             run.append(time.process_time() - t)
             evals.append(int(sens.stats[0]))
         j_med, r_med = statistics.median(jac), statistics.median(run)
-        steps = int(round((drive.duration + test.settle_time) * rate)) * 5
-        print(f"tol {tol:g}: Jacobian ({len(paths)} parameters) {j_med:.3f} s, one run {r_med:.3f} s CPU (medians of "
+        stages = len(METHODS[args.method or DEFAULT_METHOD][2]) - (args.method in EMBEDDED)
+        steps = int(np.sum(pattern)) if pattern is not None else \
+            int(round((drive.duration + test.settle_time) * rate)) * (args.substeps or 5)
+        print(f"tol {tol:g}{_solver_words(args, pattern)}: Jacobian ({len(paths)} parameters) {j_med:.3f} s, one run "
+              f"{r_med:.3f} s CPU (medians of "
               f"{args.runs}), ratio {j_med / r_med:.2f} (of the minima {min(jac) / min(run):.2f}); "
-              f"{evals[0] / (3 * steps):.2f} evaluations per stage (tangent, or the model alone once the sensitivities "
-              "have converged)")
+              f"{evals[0] / (stages * steps):.2f} evaluations per implicit stage (tangent, or the model alone once the "
+              "sensitivities have converged)")
     try:
         from damperlab.tangent.jacobian import _packing_derivatives
     except ImportError:  # (the code before the per-set cache, timed with this script: --fresh is what it does)
@@ -154,6 +192,16 @@ def timings(params, paths, drive, rate, bins, args) -> None:
     print(f"not in the timings above (kept per set by damperlab.prepared, paid once per new set): the packing "
           f"derivatives {packing * 1e3:.1f} ms CPU (min of {args.runs}), {packing / r_med:.3f} of one run at tol "
           f"{tol:g}")
+
+
+def _solver_words(args, pattern) -> str:
+    if not args.method and not args.substeps:
+        return ""
+    words = f", {args.method or DEFAULT_METHOD}" + (f" at {args.substeps} substeps" if args.substeps else "")
+    if pattern is not None:
+        words += (f", the Jacobians on the centre run's pattern ({np.count_nonzero(pattern != pattern.min())} of "
+                  f"{len(pattern)} intervals refined)")
+    return words
 
 
 def _best(fn, runs):
@@ -252,7 +300,8 @@ def profile(paths, args) -> None:
     def loop(p):
         S = np.array(s0[:p])
         stats = np.zeros(3, dtype=np.int64)
-        run(y0.copy(), S, -settle, total, 5, 1.0 / rate, arrays[0], np.ascontiguousarray(dc[:p]),
+        run(y0.copy(), S, -settle, total, 5, np.zeros(0, dtype=np.int64), 1.0 / rate, arrays[0],
+                                np.ascontiguousarray(dc[:p]),
                                 *arrays[1:], np.ascontiguousarray(ds[:p]), t0, dt, xs, vs, model.state_scale, tol,
                                 max(tol, tj.SENSITIVITY_TOL), 0, np.empty(total), np.empty((p, total)), stats,
                                 *tableau, *workspace(n, p, len(tableau[2]), S), (0,) * n)

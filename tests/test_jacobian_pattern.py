@@ -92,3 +92,19 @@ def test_every_test_kind_repeats_its_centre_steps(records):
     on_pattern = (problem.residual_of(model(problem.updates(u + 1e-2), pattern=patterns))
                   - problem.residual_of(model(problem.updates(u - 1e-2), pattern=patterns))) / ((u + 1e-2) - (u - 1e-2))[0]
     assert np.array_equal(central[:, 0], on_pattern)
+
+
+def test_the_exact_jacobian_of_esdirk3_is_on_the_centre_pattern(records):
+    """jacobian="sensitivity" with esdirk3: the tangent runs on the steps of the run at u, and equals the central
+    differences on them (≤ 1e-3 of each column). ζ_v's residual is strongly curved: its central difference is off by
+    0.84 % at ±1e-4 of the range for sdirk3 too (1.7 % for esdirk3) and 7.8e-5 at ±1e-5 with Newton tolerance 1e-9."""
+    problem = _problem(records[0], [CTM, ZETA], "esdirk3", substeps=2, newton_tol=1e-9)
+    assert problem.model.exact_jacobian_refusal(problem.paths) is None
+    u = problem.to_unit(problem.start_values())
+    with ModelPool(problem, 1) as pool:
+        evaluator = Evaluator(problem, pool, jacobian="sensitivity")
+        exact = evaluator.jacobian(u)
+        assert [e.purpose for e in evaluator.log] == ["point", "sensitivity"]
+        central = central_jacobian(problem, pool, u, 1e-5)
+    error = np.max(np.abs(exact - central), axis=0) / np.max(np.abs(central), axis=0)
+    assert np.all(error < 1e-3), error

@@ -275,17 +275,3 @@ def test_identifiability_checks_fall_back_to_central_differences(record):
     assert check["uncertainty_jacobian"] == "central"
     assert "shape of the valve tables" in check["uncertainty_jacobian_refused"]
     assert "exact_jacobian_refused" not in check  # the optimiser's was not asked for
-
-
-def test_solver_methods_not_mirrored_are_refused_by_name():
-    """Every method with a solution-dependent step sequence (an embedded estimate, e.g. esdirk3) is refused naming it,
-    by refusal() before any run as by acceleration_sensitivities(); the default method is accepted."""
-    from damperlab.solver import DEFAULT_METHOD, EMBEDDED, METHODS
-    from damperlab.tangent import refusal
-    p, paths = dl.default_parameters(), ["damper.topmount.damping"]
-    assert DEFAULT_METHOD not in EMBEDDED and refusal(p, paths) is None
-    for method in EMBEDDED:
-        assert method in METHODS and repr(method) in refusal(p, paths, method=method)
-        with pytest.raises(InputError, match=repr(method)):
-            acceleration_sensitivities(p, paths, method=method)
-    assert "unknown solver method" in refusal(p, paths, method="rk4")

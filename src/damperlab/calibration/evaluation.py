@@ -74,10 +74,10 @@ def _run_in_worker(updates, full=False, pattern=None):
 def _exact_in_worker(part):
     """One test's exact Jacobian (:meth:`~damperlab.calibration.multitest.StackedModel.exact_parts`) in a worker,
     as :func:`_run_in_worker`: ((output, Jacobian) or None, error), and the warnings it raised."""
-    index, updates, paths = part
+    index, updates, paths, pattern = part
     with recording_warnings() as caught:
         try:
-            outcome = _worker_model.models[index].exact_jacobian(updates, paths), None
+            outcome = _worker_model.models[index].exact_jacobian(updates, paths, pattern), None
         except (SimulationError, ParameterError) as exc:
             outcome = None, str(exc)
     return outcome, portable_warnings(caught)
@@ -257,10 +257,11 @@ class ModelPool:
             with self._cores(1):
                 if self._cancelled.is_set():
                     raise Cancelled("calibration cancelled")
-                return [self.model.models[i].exact_jacobian(updates, paths) for i, updates, paths in parts]
+                return [self.model.models[i].exact_jacobian(updates, paths, pattern)
+                        for i, updates, paths, pattern in parts]
         with self._cores(min(len(parts), self.workers)):
             outcomes = self._map(_exact_in_worker, [(part,) for part in parts])
-        for (i, updates, _), (result, error) in zip(parts, outcomes):
+        for (i, updates, _, _), (result, error) in zip(parts, outcomes):
             if result is None:
                 raise SimulationError(f"exact Jacobian run at {updates} failed: {error}")
         return [result for result, _ in outcomes]
@@ -459,14 +460,17 @@ class Evaluator:
 
 
     def _exact_jacobian(self, u) -> np.ndarray:
-        """∂ε/∂u from one run with forward sensitivities (logged with purpose ``"sensitivity"``)."""
+        """∂ε/∂u from one run with forward sensitivities (logged with purpose ``"sensitivity"``), on the steps of
+        the run at ``u`` (its pattern: module notes)."""
         values = self.problem.values(u)
         model, updates = self.problem.model, self.problem.updates(u)
+        pattern = self._patterns.get(np.asarray(u, dtype=float).tobytes())
         if hasattr(model, "exact_parts"):  # several tests: one per worker
-            output, d_output = model.exact_jacobian(updates, self.problem.paths, map=self.pool.map_exact)
+            output, d_output = model.exact_jacobian(updates, self.problem.paths, map=self.pool.map_exact,
+                                                    pattern=pattern)
         else:
             with self.pool._cores(1):  # one run in this process, counted as the pool's own runs are
-                output, d_output = model.exact_jacobian(updates, self.problem.paths)
+                output, d_output = model.exact_jacobian(updates, self.problem.paths, pattern=pattern)
         # dθ/du of u = (T(θ) − T(lower))/span: span for T = identity, θ·ln 10·span for T = log10
         dtheta = np.array([f.span * (math.log(10.0) * v if f.transform == "log10" else 1.0)
                            for f, v in zip(self.problem.free, values)])

@@ -92,25 +92,27 @@ def stacked_refusal(stacked, names) -> str | None:
     return None
 
 
-def stacked_parts(stacked, updates, names) -> list[tuple]:
-    """Per test of a stacked model: (its index, its updates {path: value}, its paths), the runs of
-    :func:`stacked_jacobian`."""
+def stacked_parts(stacked, updates, names, pattern=None) -> list[tuple]:
+    """Per test of a stacked model: (its index, its updates {path: value}, its paths, its step pattern or None),
+    the runs of :func:`stacked_jacobian` (``pattern``: the stacked model's centre's, one per test)."""
     parts = []
     for index, route in enumerate(stacked.routes):
         pairs = [(name, path) for name, path in route if name in names]
         parts.append((index, {path: updates[name] for name, path in pairs if name in updates},
-                      [path for _, path in pairs]))
+                      [path for _, path in pairs], None if pattern is None else pattern[index]))
     return parts
 
 
-def stacked_jacobian(stacked, updates, names, map=None) -> tuple[np.ndarray, np.ndarray]:
+def stacked_jacobian(stacked, updates, names, map=None, pattern=None) -> tuple[np.ndarray, np.ndarray]:
     """A stacked model's output at ``updates`` {unknown: value} and its exact Jacobian (rows, len(names))
     [per unit of each unknown], test by test (module notes); ``map`` runs the parts (:func:`stacked_parts`),
-    e.g. on workers (:meth:`~damperlab.calibration.evaluation.ModelPool.map_exact`); default here, in turn."""
-    parts = stacked_parts(stacked, updates, names)
-    results = map(parts) if map is not None else [stacked.models[i].exact_jacobian(u, p) for i, u, p in parts]
+    e.g. on workers (:meth:`~damperlab.calibration.evaluation.ModelPool.map_exact`); default here, in turn.
+    ``pattern``: each test's steps (the stacked model's ``centre``)."""
+    parts = stacked_parts(stacked, updates, names, pattern)
+    results = map(parts) if map is not None else [stacked.models[i].exact_jacobian(u, p, s)
+                                                  for i, u, p, s in parts]
     outputs, blocks = [], []
-    for (index, _, _), (out, jac) in zip(parts, results):
+    for (index, _, _, _), (out, jac) in zip(parts, results):
         factor = stacked.factors[index]
         block = np.zeros((len(out), len(names)))
         for k, (name, _) in enumerate(pair for pair in stacked.routes[index] if pair[0] in names):

@@ -139,16 +139,18 @@ class StackedModel:
     factors: tuple  # per test: √w_t / s_t
     names: tuple = ()  # the tests' names (the exact Jacobian's refusal names the test)
 
-    def exact_jacobian(self, updates: Mapping[str, float], names, map=None) -> tuple[np.ndarray, np.ndarray]:
+    def exact_jacobian(self, updates: Mapping[str, float], names, map=None,
+                       pattern=None) -> tuple[np.ndarray, np.ndarray]:
         """The stacked output and its exact Jacobian [per unit of each unknown in ``names``], test by test
-        (:func:`damperlab.calibration.exact.stacked_jacobian`; ``map`` runs the tests' parts)."""
+        (:func:`damperlab.calibration.exact.stacked_jacobian`; ``map`` runs the tests' parts; ``pattern``:
+        :meth:`centre`'s, each test's run on its steps)."""
         from .exact import stacked_jacobian
-        return stacked_jacobian(self, updates, names, map)
+        return stacked_jacobian(self, updates, names, map, pattern)
 
-    def exact_parts(self, updates: Mapping[str, float], names) -> list[tuple]:
-        """Per test: (index, its updates, its paths), the runs of :meth:`exact_jacobian`."""
+    def exact_parts(self, updates: Mapping[str, float], names, pattern=None) -> list[tuple]:
+        """Per test: (index, its updates, its paths, its pattern), the runs of :meth:`exact_jacobian`."""
         from .exact import stacked_parts
-        return stacked_parts(self, updates, names)
+        return stacked_parts(self, updates, names, pattern)
 
     def exact_jacobian_refusal(self, names) -> str | None:
         """Why :meth:`exact_jacobian` does not apply to these tests and unknowns, or None."""

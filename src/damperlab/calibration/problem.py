@@ -109,13 +109,14 @@ class ModelSpectrum:
         _, psd = welch_psd(acceleration[self.first_sample:], self.rate, **self.welch)
         return log_psd(psd[self.bins] + self.noise_floor)
 
-    def exact_jacobian(self, updates: Mapping[str, float], paths) -> tuple[np.ndarray, np.ndarray]:
+    def exact_jacobian(self, updates: Mapping[str, float], paths, pattern=None) -> tuple[np.ndarray, np.ndarray]:
         """log10 PSD over the band and its exact Jacobian [per unit of each of ``paths``], from one run with
-        forward sensitivities (:mod:`damperlab.tangent`; InputError for what it does not support)."""
+        forward sensitivities (:mod:`damperlab.tangent`; InputError for what it does not support), on the
+        steps of ``pattern`` if given (:meth:`centre`'s)."""
         from ..tangent import acceleration_sensitivities, log_psd_jacobian
         params = replace(self.parameters, dict(updates), source="calibration trial") if updates else self.parameters
         sens = acceleration_sensitivities(params, paths, self.drive, output_rate=self.rate, substeps=self.substeps,
-                                          newton_tol=self.newton_tol, method=self.method)
+                                          newton_tol=self.newton_tol, method=self.method, pattern=pattern)
         return log_psd_jacobian(sens.acceleration[self.first_sample:], sens.sensitivities[:, self.first_sample:],
                                 self.rate, bins=self.bins, floor=self.noise_floor, **self.welch)
 

@@ -83,9 +83,10 @@ class SineModel:
         return np.ravel(np.column_stack([np.log10(np.abs(self.measured)) - np.log10(np.abs(ratio)),
                                          (np.angle(self.measured) - np.angle(ratio)) / LN10]) / self.sigma[:, None])
 
-    def exact_jacobian(self, updates: Mapping[str, float], paths) -> tuple[np.ndarray, np.ndarray]:
+    def exact_jacobian(self, updates: Mapping[str, float], paths, pattern=None) -> tuple[np.ndarray, np.ndarray]:
         """The output and its exact Jacobian [per unit of each of ``paths``], from one run with forward
-        sensitivities (:mod:`damperlab.tangent`; InputError for what it does not support).
+        sensitivities (:mod:`damperlab.tangent`; InputError for what it does not support), on the steps of
+        ``pattern`` if given (:meth:`centre`'s).
 
         The phasors are linear in the signal, so dZ = Z(∂a/∂θ); log10|Z| and arg Z/ln 10 move by
         Re(dZ/Z)/ln 10 and Im(dZ/Z)/ln 10, each over its σ.
@@ -93,7 +94,7 @@ class SineModel:
         from ..tangent import acceleration_sensitivities
         params = replace(self.parameters, dict(updates), source="calibration trial") if updates else self.parameters
         sens = acceleration_sensitivities(params, paths, self.drive, output_rate=self.rate, substeps=self.substeps,
-                                          newton_tol=self.newton_tol, method=self.method)
+                                          newton_tol=self.newton_tol, method=self.method, pattern=pattern)
         z = self.phasors(sens.acceleration)
         dz = np.array([self.phasors(s) for s in sens.sensitivities]).reshape(len(paths), len(z)).T / z[:, None]
         jac = np.stack([dz.real, dz.imag], axis=1) / (LN10 * self.sigma[:, None, None])  # (harmonics, 2, p)

@@ -38,7 +38,7 @@ from ..parameters import Parameters, value_at
 from ..prepared import prepare
 from ..solver import DEFAULT_METHOD, EMBEDDED, METHODS, STATUS_MESSAGES
 from ..spectra import PSD_FLOOR, welch_csd, welch_psd
-from ..simulation import CHUNK_SECONDS
+from ..simulation import CHUNK_SECONDS, _checked_pattern, simulate, step_pattern
 from ..topology import default_substeps
 from .model import tangent_rhs
 from .solver import run, workspace
@@ -49,6 +49,7 @@ RELATIVE_STEP = 1e-6  # central-difference step of the packing step, relative to
 # the calibration test's log-PSD Jacobian by 3.9e-5 of its largest entry against 1e-9 (1e-5 would move it by
 # 5.1e-4: too near the 1e-3 of the check against central differences); tests/test_tangent.py checks it.
 SENSITIVITY_TOL = 1e-6
+_NO_PATTERN = np.zeros(0, dtype=np.int64)  # uniform substeps
 _SMOOTHING = CONSTANTS.index("smoothing_pressure")
 _MODEL_CONSTANTS = CONSTANTS.index("reserve_gas_fraction") + 1  # the constants the paper's model reads
 
@@ -198,12 +199,10 @@ def _guard(model, y, grid) -> None:
 
 
 def _check_method(method: str) -> None:
-    """InputError unless the sensitivity solver mirrors solver ``method`` step for step."""
+    """InputError unless the sensitivity solver mirrors solver ``method`` step for step (every method: one with an
+    embedded estimate on a given step pattern, :func:`acceleration_sensitivities`)."""
     if method not in METHODS:
         raise InputError(f"unknown solver method {method!r}; choose one of {sorted(METHODS)}")
-    if method in EMBEDDED:  # an explicit first stage and a solution-dependent step sequence: not mirrored here
-        raise InputError(f"exact Jacobian: solver method {method!r} is not supported by the sensitivity solver; "
-                         f"use one of {sorted(set(METHODS) - set(EMBEDDED))}")
 
 
 def refusal(params: Parameters, paths, drive: Drive | None = None, *, output_rate: float | None = None,
@@ -212,8 +211,7 @@ def refusal(params: Parameters, paths, drive: Drive | None = None, *, output_rat
 
     The checks of :func:`acceleration_sensitivities` without the run (the solver ``method``, the
     packing step and the guard at the start state: ~15 ms), so that a caller can fall back to
-    finite differences before it starts (e.g. were the default method one with a
-    solution-dependent step sequence, which is refused by name).
+    finite differences before it starts.
     """
     try:
         paths = tuple(paths)
@@ -232,14 +230,18 @@ def refusal(params: Parameters, paths, drive: Drive | None = None, *, output_rat
 def acceleration_sensitivities(params: Parameters, paths, drive: Drive | None = None, *,
                                output_rate: float | None = None, settle_time: float | None = None,
                                substeps: int | None = None, newton_tol: float = 1e-4,
-                               method: str = DEFAULT_METHOD,
+                               method: str = DEFAULT_METHOD, pattern=None,
                                sensitivity_tol: float | None = None) -> AccelerationSensitivities:
     """Rod acceleration of one run of ``drive`` and its exact derivative with respect to each of ``paths``.
 
     The run is that of :func:`damperlab.simulate` (same settling, output grid, solver and
-    settings, no step ``pattern``: the uniform ``substeps``); the sensitivities are those of the solver's discrete solution, to
-    ``sensitivity_tol`` (relative; default max(``newton_tol``, :data:`SENSITIVITY_TOL`); module
-    notes of :mod:`damperlab.tangent.solver`).
+    settings, and step ``pattern`` if given); the sensitivities are those of the solver's discrete
+    solution, to ``sensitivity_tol`` (relative; default max(``newton_tol``, :data:`SENSITIVITY_TOL`);
+    module notes of :mod:`damperlab.tangent.solver`). A method with an embedded estimate
+    (``"esdirk3"``) runs on ``pattern``: the derivative of the run on fixed steps, which is that of
+    the adaptive run wherever a small change does not move its redo decisions (what a finite
+    difference on the centre's pattern converges to, docs/model.md). Without a pattern, a plain
+    adaptive run first gives it (:func:`damperlab.simulation.step_pattern`; one more run).
 
     Raises
     ------
@@ -256,9 +258,12 @@ def acceleration_sensitivities(params: Parameters, paths, drive: Drive | None = 
         raise InputError(f"exact Jacobian: sensitivity_tol must be a positive number, got {sensitivity_tol!r}")
     _check_method(method)
     drive = drive if drive is not None else RandomDrive.from_test(params.test)
-    substeps = default_substeps(params) if substeps is None else int(substeps)
+    substeps = default_substeps(params, method) if substeps is None else int(substeps)
     rate = float(output_rate or params.test.output_rate)
     settle = float(params.test.settle_time if settle_time is None else settle_time)
+    if pattern is None and method in EMBEDDED:  # the adaptive run's steps
+        pattern = step_pattern(simulate(params, drive, output_rate=rate, settle_time=settle, substeps=substeps,
+                                        newton_tol=newton_tol, method=method, accuracy_estimate=False))
     prepared = prepare(params)
     model = prepared.model
     y = prepared.equilibrium()  # a copy: advanced in place
@@ -267,6 +272,8 @@ def acceleration_sensitivities(params: Parameters, paths, drive: Drive | None = 
     _guard(model, y, grid)
     n_settle = int(round(settle * rate))
     n_window = int(round(drive.duration * rate))
+    if pattern is not None:
+        pattern = _checked_pattern(pattern, n_settle + n_window)
     acc = np.full(n_window, np.nan)
     dacc = np.full((len(paths), n_window), np.nan)
     stats = np.zeros(3, dtype=np.int64)
@@ -282,8 +289,9 @@ def acceleration_sensitivities(params: Parameters, paths, drive: Drive | None = 
         n = min(chunk, (n_settle - done) if done < n_settle else total - done)
         kept = done >= n_settle
         out = (np.empty(n), np.empty((len(paths), n)))
+        steps = _NO_PATTERN if pattern is None else np.ascontiguousarray(pattern[done:done + n])
         status, t_end = run(
-            y, s, (done - n_settle) / rate, n, substeps, 1.0 / rate, model.constants, dc, model.table_x,
+            y, s, (done - n_settle) / rate, n, substeps, steps, 1.0 / rate, model.constants, dc, model.table_x,
             model.table_y, model.table_d, model.table_n, model.scales, ds, float(t0), float(dt), xs, vs,
             model.state_scale, float(newton_tol), s_tol, 0, out[0], out[1], stats, *tableau, *work, (0,) * len(y))
         if status != 0:

@@ -228,10 +228,16 @@ def workspace(n, p, ns, s0):
 
 
 @jit
-def integrate_sensitivities(y0, s0, t_start, n_out, substeps, out_dt, c, dc, tx, ty, td, tn, scales, ds, t0, dt,
-                            xs, vs, scale, tol, s_tol, out_start, acc, dacc, stats, gamma, a, b, cc, w, stiffly_accurate,
-                            vecs, mats, stages, piv, nosig, h_stack, svecs, fresh, flat, shape):
+def integrate_sensitivities(y0, s0, t_start, n_out, substeps, pattern, out_dt, c, dc, tx, ty, td, tn, scales, ds, t0,
+                            dt, xs, vs, scale, tol, s_tol, out_start, acc, dacc, stats, gamma, a, b, cc, w,
+                            stiffly_accurate, vecs, mats, stages, piv, nosig, h_stack, svecs, fresh, flat, shape):
     """The solver's loop (:func:`damperlab.solver._integrate`) with the sensitivities ``s0`` carried.
+
+    ``pattern`` (int64): the substeps of each of the call's output intervals, as the solver's given
+    pattern (its redo, decided by an embedded estimate, is not repeated here: the pattern of a run
+    that redid, :func:`damperlab.simulation.step_pattern`, gives its steps); empty: ``substeps``
+    everywhere. An ESDIRK's explicit first stage is f at the step's start (the last stage of the
+    step before when that is valid), its sensitivity f's tangent there, as in the solver.
 
     ``y0`` (n,) and ``s0`` (p, n) are advanced in place; the rod acceleration [m/s^2] of each kept
     output sample goes to ``acc`` and its sensitivities to ``dacc`` (p, n_out). ``s_tol`` is the
@@ -260,12 +266,13 @@ def integrate_sensitivities(y0, s0, t_start, n_out, substeps, out_dt, c, dc, tx,
         inv_scale[i] = 1.0 / scale[i]
         vecs[11, i] = scale[i]
     h_prev = -1.0
+    explicit = a[0, 0] == 0.0  # an ESDIRK's explicit first stage
     max_newton = 8 if tol >= 1e-4 else 8 + int(math.ceil(2.0 * math.log10(1e-4 / tol)))
     t = t_start
     tangent_rhs(t, y, S, c, dc, tx, ty, td, tn, scales, ds, t0, dt, xs, vs, f, f_s)
     f_valid = True
     _jacobian(t, y, f, c, tx, ty, td, tn, scales, t0, dt, xs, vs, scale, jac, wy, wf, nosig)
-    h_mat = out_dt / substeps
+    h_mat = out_dt / (substeps if len(pattern) == 0 else pattern[0])
     _newton_matrix(jac, h_mat, gamma, scale, inv, lu, piv, col)
     jac_fresh = True
     for k in range(n_out + out_start):
@@ -274,21 +281,27 @@ def integrate_sensitivities(y0, s0, t_start, n_out, substeps, out_dt, c, dc, tx,
                                              base_s)
             for j in range(p):
                 dacc[j, k - out_start] = base_s[j, 1]
-        for sub in range(substeps):
-            t_end = t_start + (k * substeps + sub + 1) * (out_dt / substeps)
+        nsub = substeps if len(pattern) == 0 else pattern[k]
+        for sub in range(nsub):
+            t_end = t_start + (k * nsub + sub + 1) * (out_dt / nsub)
             depth = 0
-            h_stack[0] = out_dt / substeps
+            h_stack[0] = out_dt / nsub
             while depth >= 0:
                 h = h_stack[depth]
                 if h != h_mat:
                     h_mat = h
                     _newton_matrix(jac, h_mat, gamma, scale, inv, lu, piv, col)
                 extrapolate = h == h_prev
-                if not extrapolate and not f_valid:
+                if (explicit or not extrapolate) and not f_valid:
                     tangent_rhs(t, y, S, c, dc, tx, ty, td, tn, scales, ds, t0, dt, xs, vs, f, f_s)
                     f_valid = True
                 worst = 0
-                for st in range(ns):
+                if explicit:  # ESDIRK: stage 0 is f(t, y) and its tangent (FSAL: the last stage of the step before)
+                    for i in range(n):
+                        ks[0, i] = f[i]
+                    for q in range(pn):
+                        kss[0, q] = f_sf[q]
+                for st in range(1 if explicit else 0, ns):
                     for i in range(n):
                         acc_i = 0.0
                         for m in range(st):

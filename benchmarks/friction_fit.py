@@ -29,13 +29,19 @@ With ``--sigma1`` it prints instead, for the default programme and five others (
 faster sines, more cycles), σ1's Cramér–Rao standard error on the loop model at ``--noise``: whether the
 programme could identify it.
 
-With ``--programme bristle-damping [--damping-cycles N] [--topmount-scale X]`` it does the same for the bristle-damping programme
-(:mod:`damperlab.fv.friction_damping`): the slow sine and N cycles of a +-0.5 mm, 2 Hz sine, one fit of
-F_0, F_S/F_C, v_S, sigma0 and sigma1 with the nuisance terms per record.
+With ``--programme bristle-damping [--damping-cycles N] [--topmount-scale X] [--mount]`` it does the same for the
+bristle-damping programme (:mod:`damperlab.fv.friction_damping`): the slow sine and N cycles of a +-0.5 mm, 2 Hz sine,
+one fit of F_0, F_S/F_C, v_S, sigma0 and sigma1 with the nuisance terms per record (``--mount``: the model read
+through the topmount). With ``--sources`` it prints instead where sigma1's bias on the soft topmount sits
+(:func:`sigma1_sources`).
+
+``--seal-swing`` models the seal's pressure swing in every fit; ``--method`` names the solver of the virtual tests
+(default sdirk3, so that figures compare across versions whatever the simulation's default).
 
 Usage: python benchmarks/friction_fit.py --bias
        python benchmarks/friction_fit.py --sigma1 [--noise 0.5]
-       python benchmarks/friction_fit.py --programme bristle-damping [--damping-cycles 30] [--seeds 40]
+       python benchmarks/friction_fit.py --programme bristle-damping [--damping-cycles 30] [--seeds 40] [--mount]
+       python benchmarks/friction_fit.py --programme bristle-damping --sources
        python benchmarks/friction_fit.py [--seeds 40] [--noise 0.5] [--level 0.95] [--charges 2e5,5e5,12e5]
        [--paper-test]
 """
@@ -44,6 +50,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import time
 import warnings
 
@@ -54,6 +61,9 @@ import damperlab as dl
 from damperlab.fv.friction_loop import LAW_NAMES, fit_friction_loop, model_force, run_friction_test
 from damperlab.spectra import band_rms, welch_psd
 
+METHOD = "sdirk3"
+"""The solver of the virtual friction tests, named so that figures compare across versions whatever the simulation's
+default (sdirk3 until session 11, the method friction7's figures were measured with)."""
 BANDS = ((0.0, 30.0), (30.0, 70.0), (70.0, 150.0), (150.0, 300.0), (300.0, 500.0), (0.0, 500.0))
 
 
@@ -181,22 +191,27 @@ def sigma1_information(noise: float) -> None:
               f"{corr[8]:+.3f}; residual of the fit with sigma1 held {fit.residual_rms:.4f} N", flush=True)
 
 
-def charges_coverage(charges, seeds: int, noise: float, level: float) -> None:
-    """Recovery and interval coverage of the seal-pressure fit over noise seeds (module notes)."""
+def charges_coverage(charges, seeds: int, noise: float, level: float, seal_swing: bool = False,
+                     method: str = METHOD) -> None:
+    """Recovery and interval coverage of the seal-pressure fit over noise seeds (module notes), with the seal's
+    pressure swing modelled if ``seal_swing``; the records simulated with ``method``."""
     from damperlab.fv.friction_pressure import NAMES, fit_seal_pressure, run_friction_tests
 
     params = dl.replace(dl.default_parameters(), {"damper.friction.law": "lugre"})
     t = time.perf_counter()
-    records = run_friction_tests(params, charges)
+    records = run_friction_tests(params, charges, method=method)
     print(f"friction tests at {', '.join(f'{p / 1e5:g}' for p in charges)} bar absolute: seal gauge pressures "
           + ", ".join(f"{r.seal_gauge_pressure / 1e5:.2f}" for r in records)
           + f" bar, {sum(r.time.size for r in records)} samples, simulated in {time.perf_counter() - t:.2f} s")
-    joint_coverage(records, params, NAMES, fit_seal_pressure, seeds, noise, level)
+    joint_coverage(records, params, NAMES, functools.partial(fit_seal_pressure, seal_swing=seal_swing), seeds, noise,
+                   level, seal_swing)
 
 
-def damping_coverage(cycles: int, seeds: int, noise: float, level: float, topmount_scale: float = 1.0) -> None:
+def damping_coverage(cycles: int, seeds: int, noise: float, level: float, topmount_scale: float = 1.0,
+                     seal_swing: bool = False, method: str = METHOD, mount: bool = False) -> None:
     """Recovery and interval coverage of the bristle-damping programme's fit over noise seeds (module notes), the
-    damper on its topmount ``topmount_scale`` times as stiff as the set's."""
+    damper on its topmount ``topmount_scale`` times as stiff as the set's (``seal_swing``, ``method`` as
+    :func:`charges_coverage`; ``mount``: the model read through the topmount, :mod:`damperlab.fv.mount`)."""
     from damperlab.fv.friction_damping import NAMES, fit_bristle_damping, run_damping_tests
 
     params = dl.replace(dl.default_parameters(), {"damper.friction.law": "lugre"})
@@ -204,16 +219,53 @@ def damping_coverage(cycles: int, seeds: int, noise: float, level: float, topmou
         params = dl.replace(params, {"damper.topmount.stiffness": topmount_scale * params.damper.topmount.stiffness})
         print(f"topmount {topmount_scale:g}x as stiff: {params.damper.topmount.stiffness:.4g} N/m")
     t = time.perf_counter()
-    records = run_damping_tests(params, cycles=cycles)
+    records = run_damping_tests(params, cycles=cycles, method=method)
     print(f"bristle-damping programme: the slow sine ({records[0].time.size} samples) and {cycles} cycles of the "
           f"+-0.5 mm, 2 Hz sine ({records[1].time.size} samples, {records[1].time[-1]:.1f} s), simulated in "
           f"{time.perf_counter() - t:.2f} s")
-    joint_coverage(records, params, NAMES, fit_bristle_damping, seeds, noise, level)
+    joint_coverage(records, params, NAMES, functools.partial(fit_bristle_damping, seal_swing=seal_swing, mount=mount),
+                   seeds, noise, level, seal_swing, mount)
 
 
-def joint_coverage(records, params, names, fit_records, seeds: int, noise: float, level: float) -> None:
+def sigma1_sources(cycles: int, method: str = METHOD) -> None:
+    """Where the bristle-damping fit's σ1 bias on the set's soft topmount sits: the noise-free programme fitted to
+    each part of the load cell's force (friction alone; friction less the rod's inertia m·ẍ_rod; the damper force,
+    friction plus the chambers' force; the load cell), the load cell read through the mount
+    (:mod:`damperlab.fv.mount`), and the same on chambers made stiff (oil 1e10 Pa, free gas 0.01x, 8 substeps)."""
+    from damperlab.fv.friction_damping import NAMES, damping_test_drive, fit_bristle_damping
+    from damperlab.fv.friction_loop import FrictionRecord, friction_test_drive
+    from damperlab.simulation import simulate
+
+    base = dl.replace(dl.default_parameters(), {"damper.friction.law": "lugre"})
+    stiff = dl.replace(base, {"damper.fluid.bulk_modulus": 1e10,
+                              "damper.fluid.gas_oil_mass_ratio": 0.01 * base.damper.fluid.gas_oil_mass_ratio})
+    for label, params, substeps in (("the set", base, 2), ("stiff chambers", stiff, 8)):
+        runs = [simulate(params, drive, output_rate=rate, settle_time=0.0, substeps=substeps, accuracy_estimate=False,
+                         method=method) for drive, rate in ((friction_test_drive(), 500.0),
+                                                             (damping_test_drive(cycles), 1000.0))]
+        mass = params.damper.topmount.moving_mass
+        gauge = [float(np.mean(r["rebound_pressure"])) - params.damper.fluid.atmospheric_pressure for r in runs]
+        parts = (("friction force alone", lambda r: r["friction_force"], "damper_force", False),
+                 ("friction - m a_rod", lambda r: np.asarray(r["friction_force"]) - mass * np.asarray(
+                     r["rod_acceleration"]), "damper_force", False),
+                 ("damper force", lambda r: r["damper_force"], "damper_force", False),
+                 ("load cell", lambda r: r["load_cell_force"], "load_cell_force", False),
+                 ("load cell, model through the mount", lambda r: r["load_cell_force"], "load_cell_force", True))
+        for part, force, channel, mount in parts:
+            records = [FrictionRecord(np.asarray(r.time, float), np.asarray(r["stroke"], float),
+                                      np.asarray(force(r), float), p, channel) for r, p in zip(runs, gauge)]
+            fit = fit_bristle_damping(records, params, mount=mount)
+            truth = np.array([getattr(params.damper.friction, n) for n in NAMES])
+            print(f"{label:14s} {part:36s} " + ", ".join(f"{n} {100 * (v / t - 1):+.2f} %" for n, v, t in
+                                                          zip(NAMES, fit.values, truth))
+                  + "; residual " + " / ".join(f"{x:.4f}" for x in fit.residual_rms) + " N", flush=True)
+
+
+def joint_coverage(records, params, names, fit_records, seeds: int, noise: float, level: float,
+                   seal_swing: bool = False, mount: bool = False) -> None:
     """Noise-free recovery of a joint fit (``fit_records(records, params, level=)``) and its intervals' coverage
-    on records of its own model and of the full model, noise of rms ``noise`` seeded [seed, record]."""
+    on records of its own model (with the seal's swing if the fit models it, ``seal_swing``) and of the full model,
+    noise of rms ``noise`` seeded [seed, record]."""
     fr = params.damper.friction
     truth = np.array([getattr(fr, n) for n in names])
     t = time.perf_counter()
@@ -223,8 +275,8 @@ def joint_coverage(records, params, names, fit_records, seeds: int, noise: float
     for name, value, true in zip(names, exact.values, truth):
         print(f"  {name:18s} fitted {value:.6g}, truth {true:.6g}, error {100 * (value / true - 1):+.3f} %")
     true_set = dl.replace(params, {f"damper.friction.{n}": float(v) for n, v in zip(names, truth)})
-    own = [model_force(r, np.concatenate([[getattr(fr, n) for n in LAW_NAMES], exact.nuisance[i]]), true_set)
-           for i, r in enumerate(records)]
+    own = [model_force(r, np.concatenate([[getattr(fr, n) for n in LAW_NAMES], exact.nuisance[i]]), true_set,
+                       seal_swing=seal_swing, mount=mount) for i, r in enumerate(records)]
     times = []
     for label, clean in (("(a) fit's own model", own), ("(b) full model", [r.force for r in records])):
         inside = np.zeros(len(names), dtype=int)
@@ -262,7 +314,12 @@ def main() -> None:
                         help="bristle-damping: the slow sine and the small 2 Hz sine, sigma1 fitted too, instead")
     parser.add_argument("--damping-cycles", type=int, default=None, help="cycles of the 2 Hz sine (default 30)")
     parser.add_argument("--seal-swing", action="store_true",
-                        help="the slow-sine fit with the seal's pressure swing (fit_friction_loop(seal_swing=True))")
+                        help="every fit with the seal's pressure swing (seal_swing=True)")
+    parser.add_argument("--method", default=METHOD, help=f"solver of the virtual tests (default {METHOD})")
+    parser.add_argument("--mount", action="store_true",
+                        help="with --programme bristle-damping: the model read through the topmount (mount=True)")
+    parser.add_argument("--sources", action="store_true",
+                        help="with --programme bristle-damping: where sigma1's bias on the soft topmount sits, instead")
     parser.add_argument("--topmount-scale", type=float, default=1.0,
                         help="with --programme bristle-damping: the topmount this many times as stiff (a stiffer "
                              "fixture)")
@@ -282,19 +339,23 @@ def main() -> None:
         from damperlab.fv.friction_damping import DAMPING_CYCLES
 
         warnings.simplefilter("ignore", dl.AccuracyWarning)
+        if args.sources:
+            sigma1_sources(args.damping_cycles or DAMPING_CYCLES, args.method)
+            return
         damping_coverage(args.damping_cycles or DAMPING_CYCLES, args.seeds, args.noise, args.level,
-                         args.topmount_scale)
+                         args.topmount_scale, args.seal_swing, args.method, args.mount)
         return
     if args.charges:
         warnings.simplefilter("ignore", dl.AccuracyWarning)
-        charges_coverage([float(p) for p in args.charges.split(",")], args.seeds, args.noise, args.level)
+        charges_coverage([float(p) for p in args.charges.split(",")], args.seeds, args.noise, args.level,
+                         args.seal_swing, args.method)
         return
     warnings.simplefilter("ignore", dl.AccuracyWarning)
     params = dl.replace(dl.default_parameters(), {"damper.friction.law": "lugre"})
     fr = params.damper.friction
     truth = np.array([getattr(fr, n) for n in LAW_NAMES])
     t = time.perf_counter()
-    record = run_friction_test(params)
+    record = run_friction_test(params, method=args.method)
     print(f"friction test: {record.time.size} samples over {record.time[-1]:.1f} s, seal gauge pressure "
           f"{record.seal_gauge_pressure / 1e5:.2f} bar, simulated in {time.perf_counter() - t:.2f} s")
     exact = fit_friction_loop(record, params, seal_swing=args.seal_swing)

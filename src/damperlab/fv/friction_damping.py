@@ -39,10 +39,13 @@ DAMPING_CYCLES = 30
 """Its default number of cycles [-]: 15 s of test (the σ1 error this gives is measured in docs/model.md, "Friction")."""
 MOUNT_FREQUENCY = 200.0
 """[Hz] [J]: below this natural frequency sqrt(k/m)/2π of the rod on its mount (``damper.topmount``) the fit warns that
-σ1 is biased (read, not tested: the mount's ringing after each friction reversal is where σ1 acts, and the loop model
-has no mount dynamics). Measured noise-free (``benchmarks/friction_fit.py --programme bristle-damping
-[--topmount-scale 10]``; 100× in a one-off run of the same fit): σ1 −16 % at the default set's 69 Hz rubber
-topmount, −0.6 % at 10× its stiffness (219 Hz), −0.1 % at 100×."""
+σ1 is biased. Measured noise-free (``benchmarks/friction_fit.py --programme bristle-damping [--topmount-scale 10]``;
+100× in a one-off run of the same fit): σ1 −16 % at the default set's 69 Hz rubber topmount, −0.6 % at 10× its
+stiffness (219 Hz), −0.1 % at 100×. Why (session 11, ``--sources``, tests/test_friction_mount.py): fitted to the
+friction force alone σ1 is recovered, to the damper force (no mount in it) most of the bias remains, and it nearly
+vanishes on stiff chambers; the rod's inertia is a small part, and reading the model through the mount
+(``mount=True``) does not mend it. The bias is the chambers' first-order lag model's error under the stroke's fast
+swings on a soft mount (σ1 and the compression chamber's lag both shape the force just after a reversal)."""
 DAMPING_OUTPUT_RATE = 1000.0
 """Sampling of the second record [Hz] (and 2 solver substeps: 0.5 ms steps). Measured on the default set's records
 (noise-free, not a test): 8 substeps moved σ1 by 0.2 % of σ1 (0.04 of its standard error), 4 kHz sampling by 0.6 %."""
@@ -56,15 +59,18 @@ def damping_test_drive(cycles: int = DAMPING_CYCLES) -> SineDrive:
 
 
 def run_damping_tests(params: Parameters, slow: SineDrive | None = None, cycles: int = DAMPING_CYCLES, *,
-                      noise: float = 0.0, seed: int = 0, substeps: int = 2) -> list[FrictionRecord]:
+                      noise: float = 0.0, seed: int = 0, substeps: int = 2,
+                      method: str | None = None) -> list[FrictionRecord]:
     """The programme on the virtual tester: the slow sine (``slow``, default the friction test's) and the small sine.
 
-    Noise of rms ``noise`` [N] is drawn with seed ``seed`` for the slow record and ``seed + 1`` for the second.
+    Noise of rms ``noise`` [N] is drawn with seed ``seed`` for the slow record and ``seed + 1`` for the second;
+    ``method`` as :func:`~damperlab.fv.friction_loop.run_friction_test`.
     """
     fast = damping_test_drive(cycles)
-    return [run_friction_test(params, slow or friction_test_drive(), noise=noise, seed=seed, substeps=substeps),
+    return [run_friction_test(params, slow or friction_test_drive(), noise=noise, seed=seed, substeps=substeps,
+                              method=method),
             run_friction_test(params, fast, output_rate=DAMPING_OUTPUT_RATE, noise=noise, seed=seed + 1,
-                              substeps=substeps)]
+                              substeps=substeps, method=method)]
 
 
 @dataclass(frozen=True)
@@ -83,12 +89,12 @@ def mount_warning(start: Parameters) -> list[str]:
         return []
     return [f"bristle damping fit: the rod on its mount (damper.topmount, {mount.stiffness:.4g} N/m, "
             f"{mount.moving_mass:.4g} kg) rings at {natural:.3g} Hz, below {MOUNT_FREQUENCY:g} Hz: the loop model biases "
-            "sigma1 there (-16 % at the default set's 69 Hz, -0.6 % at 219 Hz); test the damper pinned stiffly to the "
-            "load cell (docs/model.md, \"Friction\")"]
+            "sigma1 there (-16 % at the default set's 69 Hz, -0.6 % at 219 Hz: the chambers' lag model under the "
+            "rod's swings on its mount); test the damper pinned stiffly to the load cell (docs/model.md, \"Friction\")"]
 
 
 def fit_bristle_damping(records, start: Parameters, *, level: float = 0.95, discard: float = 0.25,
-                        chamber_lag: bool = True, seal_swing: bool = False) -> BristleDampingFit:
+                        chamber_lag: bool = True, seal_swing: bool = False, mount: bool = False) -> BristleDampingFit:
     """Fit one LuGre law, σ1 included, to the programme's records (module docstring).
 
     Parameters
@@ -98,11 +104,12 @@ def fit_bristle_damping(records, start: Parameters, *, level: float = 0.95, disc
         of them must reverse inside a few pre-sliding travels for σ1 to be determined).
     start : Parameters
         Supplies A_p, σ2 and the side friction (held).
-    level, discard, chamber_lag, seal_swing
-        As :func:`~damperlab.fv.friction_loop.fit_friction_loop`.
+    level, discard, chamber_lag, seal_swing, mount
+        As :func:`~damperlab.fv.friction_loop.fit_friction_loop` (``mount`` does not mend σ1's bias on a soft
+        mount: :data:`MOUNT_FREQUENCY`).
     """
     records = check_records(records, "bristle damping fit", 2)
-    fit = fit_shared_law(records, start, NAMES, level=level, discard=discard, chamber_lag=chamber_lag, seal_swing=seal_swing,
+    fit = fit_shared_law(records, start, NAMES, level=level, discard=discard, chamber_lag=chamber_lag, seal_swing=seal_swing, mount=mount,
                          what="bristle damping fit", result=BristleDampingFit, warnings=mount_warning(start))
     undetermined = []
     for name, (low, high) in zip(NAMES, fit.intervals):  # every one of NAMES is a positive quantity

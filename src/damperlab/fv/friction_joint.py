@@ -24,7 +24,8 @@ from ..parameters import Parameters, replace
 from ..parameters.schema import RANGES
 from .chamber_lag import nuisance_jacobian, solve_nuisance
 from .friction_loop import (BOUNDS, LAW_NAMES, NUISANCE_NAMES, FrictionRecord, _design, _start, gauss_newton_intervals,
-                            lag_table, loop_force, parameter_table, record_stiffness, seal_gauge_pressures)
+                            lag_table, loop_force, mount_reader, mounted, parameter_table, record_stiffness,
+                            seal_gauge_pressures)
 
 FREE = ("max_force", "seal_pressure_area", "breakaway_ratio", "stribeck_velocity", "bristle_stiffness",
         "bristle_damping")
@@ -71,6 +72,8 @@ class SharedLawFit:
         (:mod:`damperlab.fv.chamber_lag`); None for a fit without the chambers' lag.
     seal_swing : bool
         The seal followed each record's rebound-chamber pressure swing (:mod:`damperlab.fv.seal_swing`).
+    mount : bool
+        The model force was read through the topmount on the load-cell records (:mod:`damperlab.fv.mount`).
     """
 
     names: tuple[str, ...]
@@ -88,6 +91,7 @@ class SharedLawFit:
     warnings: tuple[str, ...] = ()
     hydraulic_stiffness: np.ndarray | None = None
     seal_swing: bool = False
+    mount: bool = False
     source = "joint friction fit"  # the provenance :meth:`parameters` writes (a class attribute, not a field)
 
     def as_dict(self) -> dict:
@@ -100,7 +104,7 @@ class SharedLawFit:
                     for i, (p, c, r, beta) in enumerate(zip(self.seal_gauge_pressures, self.coulomb_at_tests,
                                                             self.residual_rms, self.nuisance))],
                 "samples": self.samples, "success": self.success, "message": self.message,
-                "warnings": list(self.warnings), "seal_swing": self.seal_swing}
+                "warnings": list(self.warnings), "seal_swing": self.seal_swing, "mount": self.mount}
 
     def parameters(self, start: Parameters) -> Parameters:
         """``start`` with the LuGre law and the identified values."""
@@ -129,8 +133,8 @@ def check_records(records, what: str, minimum: int) -> list[FrictionRecord]:
 
 
 def fit_shared_law(records, start: Parameters, names, *, level: float = 0.95, discard: float = 0.25,
-                   chamber_lag: bool = True, seal_swing: bool = False, what: str = "joint friction fit",
-                   result=SharedLawFit, warnings=()) -> SharedLawFit:
+                   chamber_lag: bool = True, seal_swing: bool = False, mount: bool = False,
+                   what: str = "joint friction fit", result=SharedLawFit, warnings=()) -> SharedLawFit:
     """Fit one LuGre law, ``names`` free (a subset of :data:`FREE` holding :data:`LAW_NAMES`), to ``records``.
 
     Parameters
@@ -141,7 +145,7 @@ def fit_shared_law(records, start: Parameters, names, *, level: float = 0.95, di
         Supplies the held law parameters (σ2 always, A_p and σ1 unless free) and the side friction.
     names : sequence of str
         The free parameters; returned in :data:`FREE`'s order.
-    level, discard, chamber_lag, seal_swing
+    level, discard, chamber_lag, seal_swing, mount
         As :func:`~damperlab.fv.friction_loop.fit_friction_loop`.
     what : str
         The fit's name in error messages.
@@ -156,13 +160,15 @@ def fit_shared_law(records, start: Parameters, names, *, level: float = 0.95, di
     fr = start.damper.friction
     side = fr.guide_friction_coefficient * fr.side_load
     pressures = np.array([max(r.seal_gauge_pressure, 0.0) for r in records])
-    data, stiffness, gauges = [], [], []
+    data, stiffness, gauges, readers = [], [], [], []
     for r in records:
         t, s, f = (np.asarray(a, dtype=float) for a in (r.time, r.stroke, r.force))
         X = _design(r)
-        data.append((t, s, f, X, t >= t[0] + discard * (t[-1] - t[0]), np.empty_like(t)))
         stiffness.append(record_stiffness(r, start, X) if chamber_lag else None)
         gauges.append(seal_gauge_pressures(r, start, X, seal_swing))
+        readers.append(mount_reader(r, start, mount))
+        # from here on X is the design as the record's channel reads it (through the mount)
+        data.append((t, s, f, readers[-1](X), t >= t[0] + discard * (t[-1] - t[0]), np.empty_like(t)))
     bases = [np.linalg.qr(X[keep]) for _, _, _, X, keep, _ in data]  # the projection without the lag, factored once
 
     def law(theta):
@@ -173,9 +179,9 @@ def fit_shared_law(records, start: Parameters, names, *, level: float = 0.95, di
     def law_forces(theta):
         f0, area, ratio, v_s, s0, s1 = law(theta)
         out = []
-        for (t, s, _, _, keep, work), p in zip(data, gauges):
+        for (t, s, _, _, keep, work), p, through in zip(data, gauges, readers):
             loop_force(t, s, f0 + area * p + side, ratio, v_s, s0, s1, fr.viscous_coefficient, work)
-            out.append(work[keep].copy())
+            out.append(through(work)[keep].copy())
         return out
 
     def theta_of(x):
@@ -226,7 +232,7 @@ def fit_shared_law(records, start: Parameters, names, *, level: float = 0.95, di
     return result(names, theta, se[:k], intervals[:k], level, pressures, full[0] + full[1] * pressures + side,
                   np.array(betas), np.array([float(np.sqrt(np.mean(p ** 2))) for p in parts]), int(J.shape[0]),
                   bool(sol.success), str(sol.message), tuple(warnings), np.array(stiffness) if chamber_lag else None,
-                  bool(seal_swing))
+                  bool(seal_swing), any(mounted(r, mount) for r in records))
 
 
 def _start_and_bounds(data, pressures, side, names, fr):

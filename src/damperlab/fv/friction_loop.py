@@ -40,7 +40,8 @@ from ..errors import InputError
 from ..parameters import Parameters, replace
 from ..physics._jit import jit
 from ..physics.friction import stribeck_level
-from .chamber_lag import direction_speeds, hydraulic_stiffness, lag_columns, nuisance_jacobian, solve_nuisance
+from .chamber_lag import (direction_speeds, hydraulic_stiffness, lag_applies, lag_columns, nuisance_jacobian,
+                          solve_nuisance)
 from .fit_parameters import LUGRE_MIN_FRICTION
 
 LAW_NAMES = ("max_force", "breakaway_ratio", "stribeck_velocity", "bristle_stiffness")
@@ -71,27 +72,32 @@ def friction_test_drive(peak_velocity: float = 3e-3, amplitude: float = 2e-3, cy
 @dataclass(frozen=True)
 class FrictionRecord:
     """A low-velocity test record: time [s], stroke across the damper [m], force on the rod [N], seal gauge
-    pressure [Pa] (the rebound chamber's mean over the test, ≈ the gas charge less atmospheric)."""
+    pressure [Pa] (the rebound chamber's mean over the test, ≈ the gas charge less atmospheric), and which force
+    it is (``force_channel``: ``"load_cell_force"``, read through the topmount, :mod:`damperlab.fv.mount`, or
+    ``"damper_force"``)."""
 
     time: np.ndarray
     stroke: np.ndarray
     force: np.ndarray
     seal_gauge_pressure: float
+    force_channel: str = "load_cell_force"
 
 
 def run_friction_test(params: Parameters, drive: SineDrive | None = None, *, output_rate: float = 500.0,
-                      substeps: int = 2, noise: float = 0.0, seed: int = 0) -> FrictionRecord:
+                      substeps: int = 2, noise: float = 0.0, seed: int = 0, method: str | None = None) -> FrictionRecord:
     """The friction test on the virtual tester: load-cell force (plus white noise of rms ``noise`` [N]) and stroke.
 
     The model starts at rest (bristles unloaded) and the record starts with the drive. Solver
     steps of 1 ms (``output_rate``·``substeps`` = 1 kHz) move the load-cell force by < 0.01 N
-    against 0.25 ms steps on the default test (tested).
+    against 0.25 ms steps on the default test (tested). ``method``: the solver (default the
+    simulation's, :func:`~damperlab.simulation.simulate`).
     """
     from ..simulation import simulate
 
     drive = drive or friction_test_drive()
+    solver = {} if method is None else {"method": method}
     result = simulate(params, drive, output_rate=output_rate, settle_time=0.0, substeps=substeps,
-                      accuracy_estimate=False)
+                      accuracy_estimate=False, **solver)
     force = np.asarray(result["load_cell_force"], dtype=float)
     if noise > 0:
         force = force + np.random.default_rng(seed).normal(0.0, noise, force.size)
@@ -102,8 +108,15 @@ def run_friction_test(params: Parameters, drive: SineDrive | None = None, *, out
 
 def record_from_measurement(measurement, params: Parameters) -> FrictionRecord:
     """A :class:`FrictionRecord` from a measured low-velocity test: its ``stroke`` channel and its force
-    (``damper_force``, else ``load_cell_force``); the seal gauge pressure is the set's gas charge less
-    atmospheric (the rebound chamber at rest holds the charge pressure)."""
+    (``damper_force``, else ``load_cell_force``).
+
+    The seal gauge pressure is the record's mean of the rebound chamber's, as for a virtual test
+    (:func:`run_friction_test`): the set's gas charge less atmospheric (the rebound chamber at rest holds
+    the charge pressure) plus, on a plain twin-tube, the mean over the record of the valves' pressure
+    swing at its stroke velocity (:func:`~damperlab.fv.seal_swing.seal_pressure_swing`; 12.5 kPa on the
+    default test, before session 11 left out: 0.086 N of F_0). Left out: the static equilibrium's offset
+    from the charge (−1.2 kPa on the default set, 0.008 N).
+    """
     where = str(measurement.metadata.get("source", "measurement"))
     force_name = next((n for n in ("damper_force", "load_cell_force") if n in measurement.channels), None)
     if "stroke" not in measurement.channels or force_name is None:
@@ -112,7 +125,11 @@ def record_from_measurement(measurement, params: Parameters) -> FrictionRecord:
     stroke = np.asarray(measurement.channels["stroke"], dtype=float)
     time = np.arange(stroke.size) / measurement.sample_rate
     gauge = params.damper.geometry.gas_pressure - params.damper.fluid.atmospheric_pressure
-    return FrictionRecord(time, stroke, np.asarray(measurement.channels[force_name], dtype=float), gauge)
+    if lag_applies(params) and stroke.size >= 2:  # the swing is derived for a plain twin-tube only
+        from .seal_swing import seal_pressure_swing
+
+        gauge += float(np.mean(seal_pressure_swing(params, np.gradient(stroke, time))))
+    return FrictionRecord(time, stroke, np.asarray(measurement.channels[force_name], dtype=float), gauge, force_name)
 
 
 @jit
@@ -162,6 +179,8 @@ class FrictionLoopFit:
         (:mod:`damperlab.fv.chamber_lag`); None for a fit without the chambers' lag.
     seal_swing : bool
         The seal followed the rebound chamber's pressure swing (:mod:`damperlab.fv.seal_swing`).
+    mount : bool
+        The model force was read through the topmount (:mod:`damperlab.fv.mount`).
     """
 
     names: tuple[str, ...]
@@ -176,13 +195,14 @@ class FrictionLoopFit:
     message: str
     hydraulic_stiffness: np.ndarray | None = None
     seal_swing: bool = False
+    mount: bool = False
 
     def as_dict(self) -> dict:
         """Plain values (for JSON)."""
         return {"parameters": parameter_table(self), "level": self.level, "coulomb_at_test_N": self.coulomb_at_test, "residual_rms_N": self.residual_rms,
                 "samples": self.samples, "success": self.success, "message": self.message,
                 "chamber_lag": lag_table(self.hydraulic_stiffness, self.values[len(LAW_NAMES):]),
-                "seal_swing": self.seal_swing}
+                "seal_swing": self.seal_swing, "mount": self.mount}
 
     def parameters(self, start: Parameters) -> Parameters:
         """``start`` with the LuGre law and the identified values."""
@@ -205,11 +225,11 @@ def parameter_table(fit) -> dict:
 
 
 def model_force(record: FrictionRecord, values, start: Parameters, *, chamber_lag: bool = True,
-                seal_swing: bool = False) -> np.ndarray:
+                seal_swing: bool = False, mount: bool = False) -> np.ndarray:
     """The fit's model force [N] along ``record`` for ``values`` (:data:`LAW_NAMES` then :data:`NUISANCE_NAMES`).
 
     ``start`` supplies the held σ1, σ2, A_p and side friction and, with ``chamber_lag``, the
-    chambers' hydraulic stiffness, as in :func:`fit_friction_loop` (``seal_swing`` as there).
+    chambers' hydraulic stiffness, as in :func:`fit_friction_loop` (``seal_swing``, ``mount`` as there).
     """
     values = np.asarray(values, dtype=float)
     t, s = np.asarray(record.time, dtype=float), np.asarray(record.stroke, dtype=float)
@@ -220,7 +240,29 @@ def model_force(record: FrictionRecord, values, start: Parameters, *, chamber_la
     loop_force(t, s, f0 + held_coulomb(record, start, X, seal_swing), ratio, v_s, s0, fr.bristle_damping,
                fr.viscous_coefficient, out)
     stiffness = record_stiffness(record, start, X) if chamber_lag else None
-    return out + (lag_columns(t, X, beta, stiffness) if stiffness is not None else X) @ beta
+    through = mount_reader(record, start, mount)
+    D = through(X)
+    return through(out) + (lag_columns(t, D, beta, stiffness) if stiffness is not None else D) @ beta
+
+
+def mounted(record: FrictionRecord, mount: bool) -> bool:
+    """The fit reads ``record`` through the mount: ``mount`` asked for and the record is the load cell's."""
+    from .mount import sees_mount
+
+    return bool(mount) and sees_mount(record)
+
+
+def mount_reader(record: FrictionRecord, start: Parameters, mount: bool):
+    """The map from a damper force (or design columns) along ``record`` to what its force channel reads: through
+    ``start``'s topmount (:func:`~damperlab.fv.mount.through_mount`) with ``mount`` on a load-cell record, else
+    the identity. The mount and the chambers' lag are both linear filters of time, so the design is read through
+    the mount before the lag (they commute)."""
+    from .mount import through_mount
+
+    if not mounted(record, mount):
+        return lambda x: x
+    t = np.asarray(record.time, dtype=float)
+    return lambda x: through_mount(t, x, start)
 
 
 def record_stiffness(record: FrictionRecord, start: Parameters, X: np.ndarray) -> np.ndarray:
@@ -265,7 +307,8 @@ def _design(record: FrictionRecord) -> np.ndarray:
 
 
 def fit_friction_loop(record: FrictionRecord, start: Parameters, *, level: float = 0.95,
-                      discard: float = 0.25, chamber_lag: bool = True, seal_swing: bool = False) -> FrictionLoopFit:
+                      discard: float = 0.25, chamber_lag: bool = True, seal_swing: bool = False,
+                      mount: bool = False) -> FrictionLoopFit:
     """Fit the LuGre law to a low-velocity record (see the module docstring).
 
     Parameters
@@ -288,6 +331,10 @@ def fit_friction_loop(record: FrictionRecord, start: Parameters, *, level: float
         Let the seal's Coulomb level follow the rebound chamber's pressure swing under the valve force
         (:mod:`damperlab.fv.seal_swing`; a plain twin-tube ``start`` only). False: the record's mean
         seal pressure throughout (the fit before session 10).
+    mount : bool
+        Read the model's damper force through ``start``'s topmount when the record is the load cell's
+        (:mod:`damperlab.fv.mount`; ``record.force_channel``). False: the load cell taken as the damper force
+        (the fit before session 11).
     """
     t, s, f = (np.asarray(a, dtype=float) for a in (record.time, record.stroke, record.force))
     if not (t.ndim == 1 and t.size == s.size == f.size and t.size >= 50 and np.all(np.diff(t) > 0)
@@ -301,16 +348,18 @@ def fit_friction_loop(record: FrictionRecord, start: Parameters, *, level: float
     held = held_coulomb(record, start, X, seal_swing)
     keep = t >= t[0] + discard * (t[-1] - t[0])
     stiffness = record_stiffness(record, start, X) if chamber_lag else None
+    through = mount_reader(record, start, mount)
+    D = through(X)  # the design as the record's channel reads it
     work = np.empty_like(t)
 
     def law_force(theta):
         f0, ratio, v_s, s0 = theta
         loop_force(t, s, f0 + held, ratio, v_s, s0, fr.bristle_damping, fr.viscous_coefficient, work)
-        return work.copy()
+        return through(work.copy())
 
     def residual(log_theta):
         y = f[keep] - law_force(np.exp(log_theta))[keep]
-        beta, design = solve_nuisance(t, X, keep, y, stiffness)
+        beta, design = solve_nuisance(t, D, keep, y, stiffness)
         return y - design[keep] @ beta
 
     theta0 = _start(t, s, f, X, keep, pressure_part)
@@ -320,7 +369,7 @@ def fit_friction_loop(record: FrictionRecord, start: Parameters, *, level: float
                         max_nfev=400)
     theta = np.exp(sol.x)
     y = f[keep] - law_force(theta)[keep]
-    beta, design = solve_nuisance(t, X, keep, y, stiffness)
+    beta, design = solve_nuisance(t, D, keep, y, stiffness)
     r = y - design[keep] @ beta
     # full Jacobian of the model force over (θ, β) at the optimum, θ by central differences in log θ
     cols = []
@@ -330,12 +379,12 @@ def fit_friction_loop(record: FrictionRecord, start: Parameters, *, level: float
         up[j] += h
         down[j] -= h
         cols.append((law_force(np.exp(up))[keep] - law_force(np.exp(down))[keep]) / (2 * h) / theta[j])
-    J = np.column_stack(cols + [nuisance_jacobian(t, X, beta, stiffness)[keep]])
+    J = np.column_stack(cols + [nuisance_jacobian(t, D, beta, stiffness)[keep]])
     values = np.concatenate([theta, beta])
     se, intervals = gauss_newton_intervals(J, r, values, level, "friction loop fit")
     return FrictionLoopFit(LAW_NAMES + NUISANCE_NAMES, values, se, intervals, level, float(theta[0] + pressure_part),
                            float(np.sqrt(np.mean(r ** 2))), int(J.shape[0]), bool(sol.success), str(sol.message),
-                           stiffness, bool(seal_swing))
+                           stiffness, bool(seal_swing), mounted(record, mount))
 
 
 def gauss_newton_intervals(J, r, values, level, what):

@@ -37,14 +37,16 @@ DEFAULT_CHARGES = (2e5, 5e5, 12e5)
 
 def run_friction_tests(params: Parameters, charges=DEFAULT_CHARGES, drive: SineDrive | None = None, *,
                        noise: float = 0.0, seed: int = 0, output_rate: float = 500.0,
-                       substeps: int = 2) -> list[FrictionRecord]:
-    """The friction test (:func:`~damperlab.fv.friction_loop.run_friction_test`) at each gas charge [Pa, absolute].
+                       substeps: int = 2, method: str | None = None) -> list[FrictionRecord]:
+    """The friction test (:func:`~damperlab.fv.friction_loop.run_friction_test`, ``method`` as there) at each gas
+    charge [Pa, absolute].
 
     Noise of rms ``noise`` [N] is drawn with seed ``seed + i`` for the i-th charge.
     """
     charges = check_charges(charges)
     return [run_friction_test(replace(params, {"damper.geometry.gas_pressure": p}, source="friction test charge"),
-                              drive, output_rate=output_rate, substeps=substeps, noise=noise, seed=seed + i)
+                              drive, output_rate=output_rate, substeps=substeps, noise=noise, seed=seed + i,
+                              method=method)
             for i, p in enumerate(charges)]
 
 
@@ -72,7 +74,7 @@ class SealPressureFit(SharedLawFit):
 
 
 def fit_seal_pressure(records, start: Parameters, *, level: float = 0.95, discard: float = 0.25,
-                      chamber_lag: bool = True, seal_swing: bool = False) -> SealPressureFit:
+                      chamber_lag: bool = True, seal_swing: bool = False, mount: bool = False) -> SealPressureFit:
     """Fit one LuGre law with its seal-pressure coefficient to slow-sine records at several seal pressures.
 
     Parameters
@@ -86,7 +88,7 @@ def fit_seal_pressure(records, start: Parameters, *, level: float = 0.95, discar
         Confidence level of the intervals.
     discard : float
         Leading fraction of each record left out of the residual (the bristles' start from z = 0).
-    chamber_lag, seal_swing : bool
+    chamber_lag, seal_swing, mount : bool
         Lag each record's valve force by the chambers' compliance, and let the seal follow the rebound chamber's
         pressure swing, as :func:`~damperlab.fv.friction_loop.fit_friction_loop` does.
     """
@@ -102,5 +104,5 @@ def fit_seal_pressure(records, start: Parameters, *, level: float = 0.95, discar
                      "below atmospheric, where the seal law takes 0: its charge adds no seal friction and tells "
                      "nothing of A_p beyond a record at atmospheric pressure"
                      for i, r in enumerate(records) if r.seal_gauge_pressure <= 0.0)
-    return fit_shared_law(records, start, NAMES, level=level, discard=discard, chamber_lag=chamber_lag, seal_swing=seal_swing,
+    return fit_shared_law(records, start, NAMES, level=level, discard=discard, chamber_lag=chamber_lag, seal_swing=seal_swing, mount=mount,
                           what="seal pressure fit", result=SealPressureFit, warnings=warnings)

@@ -107,7 +107,10 @@ def test_friction_command_fits_measured_records_at_their_charges(records, tmp_pa
     assert main(["friction", "--set", "damper.friction.law=lugre", *files, "--charges", "2bar,12bar", "--no-figures",
                  "--out", str(out)]) == 0
     data = json.loads((out / "friction.json").read_text())
-    assert [r["seal_gauge_pressure_Pa"] for r in data["seal_pressure_fit"]["records"]] == [1e5, 1.1e6]  # charge - p0
+    # the static pressure less p0 plus the valves' mean swing along the stroke (session 11), the record's mean (35 and
+    # 80 Pa off); before, the charge less p0 (1e5, 1.1e6 Pa: 12.5 and 4.6 kPa off)
+    assert [r["seal_gauge_pressure_Pa"] for r in data["seal_pressure_fit"]["records"]] == pytest.approx(
+        [records[0].seal_gauge_pressure, records[2].seal_gauge_pressure], abs=200.0)
     assert data["seal_pressure_fit"]["parameters"]["seal_pressure_area"]["value"] == pytest.approx(
         FR.seal_pressure_area, rel=0.05)
     assert main(["friction", *files, "--charges", "2bar,5bar,12bar", "--out", str(tmp_path / "bad")]) == 2

@@ -55,7 +55,7 @@ def test_the_command_fits_with_the_swing_and_refuses_it_where_it_is_not_derived(
 def test_a_measured_records_seal_pressure_is_its_mean_not_the_charge(record):
     """A measured record's seal pressure was the gas charge; a virtual test's is the rebound chamber's mean over the
     record, 11.3 kPa above the charge on the default test (the valves' mean swing 12.5 kPa, the static equilibrium
-    -1.2 kPa): 0.078 N of F_0. Now the charge plus the mean swing along the measured stroke: within 1.5 kPa."""
+    -1.2 kPa): 0.078 N of F_0. Now the static pressure plus the mean swing along the measured stroke: within 48 Pa."""
     from damperlab.fv.friction_loop import record_from_measurement
     from damperlab.measurement import Measurement
     rate = 1.0 / (record.time[1] - record.time[0])
@@ -64,7 +64,7 @@ def test_a_measured_records_seal_pressure_is_its_mean_not_the_charge(record):
                                        LUGRE)
     charge = LUGRE.damper.geometry.gas_pressure - LUGRE.damper.fluid.atmospheric_pressure
     assert record.seal_gauge_pressure - charge > 1e4  # the finding: the charge misses the record's mean by 11 kPa
-    assert abs(measured.seal_gauge_pressure - record.seal_gauge_pressure) < 1.5e3
+    assert abs(measured.seal_gauge_pressure - record.seal_gauge_pressure) < 200.0
     assert measured.force_channel == "load_cell_force" and record.force_channel == "load_cell_force"
     area = LUGRE.damper.friction.seal_pressure_area
-    assert area * abs(measured.seal_gauge_pressure - record.seal_gauge_pressure) < 0.012  # N of F_0
+    assert area * abs(measured.seal_gauge_pressure - record.seal_gauge_pressure) < 0.0014  # N of F_0

@@ -90,7 +90,8 @@ def mount_warning(start: Parameters) -> list[str]:
     return [f"bristle damping fit: the rod on its mount (damper.topmount, {mount.stiffness:.4g} N/m, "
             f"{mount.moving_mass:.4g} kg) rings at {natural:.3g} Hz, below {MOUNT_FREQUENCY:g} Hz: the loop model biases "
             "sigma1 there (-16 % at the default set's 69 Hz, -0.6 % at 219 Hz: the chambers' lag model under the "
-            "rod's swings on its mount); test the damper pinned stiffly to the load cell (docs/model.md, \"Friction\")"]
+            "rod's swings on its mount); test the damper pinned stiffly to the load cell "
+            "(docs/model.md, \"Friction\")"]
 
 
 def fit_bristle_damping(records, start: Parameters, *, level: float = 0.95, discard: float = 0.25,
@@ -109,8 +110,9 @@ def fit_bristle_damping(records, start: Parameters, *, level: float = 0.95, disc
         mount: :data:`MOUNT_FREQUENCY`).
     """
     records = check_records(records, "bristle damping fit", 2)
-    fit = fit_shared_law(records, start, NAMES, level=level, discard=discard, chamber_lag=chamber_lag, seal_swing=seal_swing, mount=mount,
-                         what="bristle damping fit", result=BristleDampingFit, warnings=mount_warning(start))
+    fit = fit_shared_law(records, start, NAMES, level=level, discard=discard, chamber_lag=chamber_lag,
+                         seal_swing=seal_swing, mount=mount, what="bristle damping fit", result=BristleDampingFit,
+                         warnings=mount_warning(start))
     undetermined = []
     for name, (low, high) in zip(NAMES, fit.intervals):  # every one of NAMES is a positive quantity
         if not low > 0.0:

@@ -111,11 +111,12 @@ def record_from_measurement(measurement, params: Parameters) -> FrictionRecord:
     (``damper_force``, else ``load_cell_force``).
 
     The seal gauge pressure is the record's mean of the rebound chamber's, as for a virtual test
-    (:func:`run_friction_test`): the set's gas charge less atmospheric (the rebound chamber at rest holds
-    the charge pressure) plus, on a plain twin-tube, the mean over the record of the valves' pressure
-    swing at its stroke velocity (:func:`~damperlab.fv.seal_swing.seal_pressure_swing`; 12.5 kPa on the
-    default test, before session 11 left out: 0.086 N of F_0). Left out: the static equilibrium's offset
-    from the charge (−1.2 kPa on the default set, 0.008 N).
+    (:func:`run_friction_test`): the set's static pressure at rest less atmospheric (from the gas force at
+    the static equilibrium, :func:`~damperlab.topology.static_gas_force`: the charge less 1.2 kPa on the
+    default set, 7.6 kPa at a 12 bar charge) plus, on a plain twin-tube, the mean over the record of the
+    valves' pressure swing at its stroke velocity (:func:`~damperlab.fv.seal_swing.seal_pressure_swing`;
+    12.5 kPa on the default test). Before session 11 it was the gas charge less atmospheric: 11.3 kPa
+    below the virtual record's mean on the default test, 0.078 N of F_0.
     """
     where = str(measurement.metadata.get("source", "measurement"))
     force_name = next((n for n in ("damper_force", "load_cell_force") if n in measurement.channels), None)
@@ -124,7 +125,10 @@ def record_from_measurement(measurement, params: Parameters) -> FrictionRecord:
                          f"channel; it has {', '.join(sorted(measurement.channels))} (map columns with --channel)")
     stroke = np.asarray(measurement.channels["stroke"], dtype=float)
     time = np.arange(stroke.size) / measurement.sample_rate
-    gauge = params.damper.geometry.gas_pressure - params.damper.fluid.atmospheric_pressure
+    from ..parameters import derive
+    from ..topology import static_gas_force
+
+    gauge = -static_gas_force(params) / derive(params).rod_area  # the gas force at rest is −(p − p0)·A_rod
     if lag_applies(params) and stroke.size >= 2:  # the swing is derived for a plain twin-tube only
         from .seal_swing import seal_pressure_swing
 

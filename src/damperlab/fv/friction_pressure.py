@@ -104,5 +104,6 @@ def fit_seal_pressure(records, start: Parameters, *, level: float = 0.95, discar
                      "below atmospheric, where the seal law takes 0: its charge adds no seal friction and tells "
                      "nothing of A_p beyond a record at atmospheric pressure"
                      for i, r in enumerate(records) if r.seal_gauge_pressure <= 0.0)
-    return fit_shared_law(records, start, NAMES, level=level, discard=discard, chamber_lag=chamber_lag, seal_swing=seal_swing, mount=mount,
+    return fit_shared_law(records, start, NAMES, level=level, discard=discard, chamber_lag=chamber_lag,
+                          seal_swing=seal_swing, mount=mount,
                           what="seal pressure fit", result=SealPressureFit, warnings=warnings)

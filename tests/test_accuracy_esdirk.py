@@ -23,9 +23,19 @@ def test_the_paper_tests_esdirk3_estimate_and_solver_error_refine_its_own_steps(
         run = dl.simulate(P, drive, method="esdirk3")
     assert run.attrs["substeps"] == 2 and "embedded estimate" in run.attrs["solver"]
     error = dl.solver_error(P, drive, run)
-    assert error["reference_substeps"] == "8 to 32 per output interval (given pattern)"  # was sdirk3's 8
+    assert error["reference_substeps"] == "8 to 32 per output interval (the run's own steps x 4)"  # was sdirk3's 8
     tight = dl.simulate(P, drive, substeps=32, newton_tol=1e-9, method="sdirk3", accuracy_estimate=False)
     actual = psd_difference_db(run["rod_acceleration"], tight["rod_acceleration"])  # 0.0115 dB
     assert abs(error["rod_acceleration_psd_error_dB"] - actual) <= 0.05 * actual  # 0.0113 (sdirk3 at 8: 0.0192)
     estimate = run.attrs["psd_error_estimate_dB"]  # 0.0317 dB (with the adaptive run at 4 substeps: 0.0489)
     assert actual <= estimate < ACCURACY_LIMIT_DB and RICHARDSON_METHOD["esdirk3"] == 1.3
+
+
+def test_the_cli_names_the_reference_of_an_esdirk3_run(tmp_path, capsys):
+    """review of step 4: the CLI printed "... of a run with 8 to 32 per output interval (given pattern) substeps"."""
+    from damperlab.cli import main
+
+    assert main(["simulate", "--set", "test.duration=1.0", "--method", "esdirk3", "--check-accuracy", "--no-figures",
+                 "--no-progress", "--out", str(tmp_path / "sim")]) == 0
+    out = capsys.readouterr().out
+    assert "per output interval (the run's own steps x 4) (0-500 Hz)" in out and "substeps (0-" not in out

@@ -435,5 +435,6 @@ def solver_error(parameters: Parameters, drive: Drive, result: SimulationResult,
     return {"rod_acceleration_psd_error_dB": psd_difference_db(result["rod_acceleration"],
                                                                reference["rod_acceleration"],
                                                                result.sample_rate, f_max),
-            "f_max_Hz": f_max, "reference_substeps": reference.attrs["substeps"],
+            "f_max_Hz": f_max, "reference_substeps": reference.attrs["substeps"] if "pattern" not in finer
+            else f"{_pattern_label(finer['pattern']).split(' (')[0]} (the run's own steps x {int(refine)})",
             "reference_newton_tol": reference.attrs["newton_tol"], "reference_run_time_s": reference.attrs["run_time"]}

@@ -130,3 +130,28 @@ def test_deferred_nitrogen_rates_are_the_bits_of_evaluate(gas):
     undeferred = np.empty(len(y))
     stage_rates(0.1, y, *args, undeferred, np.empty(0), False)
     assert np.array_equal(undeferred, full)
+
+
+def test_a_redone_interval_starts_its_slow_states_again(monkeypatch):
+    """esdirk3's redo (an output interval integrated again with 4x the substeps) starts from the interval's saved
+    state, the condition's states included: with its threshold lowered 50x so that most intervals of a 0.5 s
+    both-on test are redone (measured: 1883 of 2000), the run is, to the bit, the one that takes the same steps as
+    a fixed pattern (no redo), and nitrogen is conserved at every sample. A redo that kept the coarse attempt's
+    released gas (the free-gas states not restored) breaks both."""
+    from damperlab import solver
+    from damperlab.condition import oil_mass
+    short = dl.replace(ON, {"test.duration": 0.5})
+    monkeypatch.setattr(solver, "REFINE_TOL", solver.REFINE_TOL / 50)
+    redone = dl.simulate(short, accuracy_estimate=False, method="esdirk3", substeps=2)
+    intervals = int(round(redone.attrs["settle_time"] * redone.sample_rate)) + len(redone.time)
+    assert len(redone.attrs["refined_intervals"]) > 0.5 * intervals
+    repeated = dl.simulate(short, accuracy_estimate=False, method="esdirk3", substeps=2,
+                           pattern=dl.step_pattern(redone))
+    assert "refined_intervals" not in repeated.attrs
+    for name in redone.units:
+        assert np.array_equal(redone[name], repeated[name]), name
+    assert redone.attrs["final_condition"] == repeated.attrs["final_condition"]
+    total = _nitrogen(redone.attrs["initial_condition"])
+    sample = redone["free_gas_ratio"] * oil_mass(short) + redone["dissolved_gas_mass"] + redone["charge_gas_mass"]
+    assert np.max(np.abs(sample / total - 1.0)) < 1e-12
+    assert abs(_nitrogen(redone.attrs["final_condition"]) / total - 1.0) < 1e-12

@@ -36,9 +36,19 @@ def bands(result):
     return band_rms(f, psd, BANDS)
 
 
-@pytest.fixture(scope="module")
-def on():
-    return dl.simulate(ON, accuracy_estimate=False)
+METHODS = {"sdirk3": {"method": "sdirk3"}, "esdirk3": {"method": "esdirk3", "substeps": 2}}
+"""The solvers the boundary, chunk-length and nitrogen checks run under: the fixed-step SDIRK3 and the ESDIRK3 at 2
+substeps with its redo (intervals integrated again finer where its estimate is large)."""
+
+
+@pytest.fixture(scope="module", params=sorted(METHODS))
+def on(request):
+    return dl.simulate(ON, accuracy_estimate=False, **METHODS[request.param])
+
+
+def _method_of(result):
+    """The ``simulate`` options of the METHODS entry that gave ``result``."""
+    return METHODS[result.attrs["solver"].split()[0].rstrip(",")]
 
 
 def test_no_marks_at_chunk_boundaries(on):
@@ -68,7 +78,7 @@ def test_no_signal_steps_at_a_chunk_boundary(on):
 
 
 def test_chunk_length_divided_by_four_moves_the_bands_by_under_5_percent(on):
-    quarter = dl.simulate(ON, accuracy_estimate=False, chunk_seconds=0.25)
+    quarter = dl.simulate(ON, accuracy_estimate=False, chunk_seconds=0.25, **_method_of(on))
     assert quarter.attrs["chunk_seconds"] == 0.25 and on.attrs["chunk_seconds"] == 1.0
     change = bands(quarter) / bands(on) - 1.0
     assert np.all(np.abs(change) <= 0.05), change

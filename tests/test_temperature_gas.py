@@ -263,3 +263,29 @@ def test_gas_step_does_not_change_the_warm_up():
     for key in ("rebound_free_gas", "compression_free_gas", "reserve_free_gas"):
         assert coarse[key] == pytest.approx(fine[key], rel=0.02)
     assert coarse["temperature"] == pytest.approx(fine["temperature"], rel=1e-4)
+
+
+def test_aerated_pressure_inversion_is_the_exact_root_to_round_off():
+    """physics.fluid: the aerated chambers' inversion (one Halley step from the near-oil start, Newton after it
+    only where that step is large) gives the root of its rounded inputs to within 4 eps·(1 + cond), cond =
+    |d ln p / d ln V| (measured: 1.25, the Newton-only solve before it 1.70), against Newton in 80-bit arithmetic;
+    ζ 1e-7 to 1e-2, 1 kPa to 50 MPa."""
+    from damperlab.physics.fluid import TANGENT_START, emulsion_specific_volume, solve_volume_pressure
+    wide = np.longdouble
+    rho, k, p0, rt_m = 850.0, 1.6e9, 1e5, 8.314 * 309.0 / 0.028
+    eps, aerated = np.finfo(float).eps, 0
+    for zeta in np.logspace(-7, -2, 11):
+        x_g = zeta / (1 + zeta)
+        for p in np.logspace(3, 7.7, 24):
+            v, oil, gas = float(emulsion_specific_volume(p, rho, k, p0, x_g, rt_m)), (1 - x_g) / rho, x_g * rt_m
+            root = wide(p)
+            for _ in range(40):
+                e = wide(oil) * np.exp(-(root - wide(p0)) / wide(k))
+                root -= (e + wide(gas) / root - wide(v)) / (-e / wide(k) - wide(gas) / root ** 2)
+            e = float(e)
+            cond = v / (float(root) * (e / k + gas / float(root) ** 2))
+            solved = solve_volume_pressure(v, oil, gas, p0, k)
+            assert abs(float(wide(solved) / root - 1)) <= 4 * eps * (1 + cond), (zeta, p)
+            p_oil = p0 - k * math.log(v / oil)
+            aerated += gas * k / v > TANGENT_START * p_oil ** 2 or p_oil * v <= gas
+    assert aerated > 100

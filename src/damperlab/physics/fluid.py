@@ -114,18 +114,34 @@ def _exp_near(x):
         _E[5] + x * (_E[6] + x * _E[7]))))))))
 
 
-@jit
-def _near_oil(p_oil, tangent, volume, gas_term, inv_k):
-    """Newton in p from the near-oil start p_oil + δ (see :func:`solve_volume_pressure`).
+HALLEY_DONE = 1e-5  # a Halley step below this share of p leaves an error below 2·(1e-5)³ = 2e-15 of p
 
-    δ₁ solves δ² + p_oil·δ = g·K/V (the oil term's tangent at p_oil); δ adds the second-order
-    term δ₁²(p_oil + δ₁)/(2K) to the right side, to first order in it (one division). The
-    exponential is taken once at the start and relative to it in the steps (polynomials).
+
+@jit
+def _near_oil(p_oil, d1, volume, gas_term, inv_k):
+    """Halley, then Newton in p, from the near-oil start p_oil + δ (see :func:`solve_volume_pressure`).
+
+    ``d1`` = δ₁ solves δ² + p_oil·δ = g·K/V (the oil term's tangent at p_oil: :func:`_shift`); δ adds
+    the second-order term δ₁²(p_oil + δ₁)/(2K) to the right side, to first order in it (one division). The
+    exponential is taken once at the start. From there one step of Halley's method (one
+    division, the oil term known at the start): for this h (h'' > 0 > h', p < 2K) its error is
+    at most |h'''/(6h') − (h''/(2h'))²|·e³ ≤ 2e³/p², since |h''/h'| ≤ 2/p and |h'''/h'| ≤ 6/p²,
+    so a step below :data:`HALLEY_DONE` of p ends it with an error below 2e-15 of p (the Newton
+    loop's stop leaves 1e-14). A larger step (a start off by more, δ/K near TANGENT_SPAN) goes
+    on with Newton's method as before, the exponential relative to the start (polynomials).
     """
-    d1 = _shift(p_oil, tangent)
     p_start = p_oil + d1 + 0.5 * d1 * d1 * (p_oil + d1) * inv_k / (2.0 * d1 + p_oil)
     e_start = volume * _exp_near((p_oil - p_start) * inv_k)
+    # h = e + g/p − V, h' = −e/K − g/p², h'' = e/K² + 2g/p³ (e = e_start here), times p, p², p³: n, d, s
     p = p_start
+    ep = e_start * p
+    n = ep + gas_term - volume * p
+    d = -ep * p * inv_k - gas_term
+    s = ep * p * p * inv_k * inv_k + 2.0 * gas_term
+    step = 2.0 * n * d * p / (2.0 * d * d - n * s)  # Halley: (h/h') / (1 − h·h''/(2h'²)) in these terms
+    p -= step
+    if abs(step) <= HALLEY_DONE * p:
+        return p
     for _ in range(100):
         e = e_start * _exp((p_start - p) * inv_k)
         step = p * (e * p + gas_term - volume * p) / (-e * p * p * inv_k - gas_term)
@@ -152,11 +168,12 @@ def solve_volume_pressure(volume, oil_term, gas_term, p0, bulk_modulus):
     Where the free gas matters beside the oil (a chamber of aerated oil: s = g·K/(V·p_oil²) >
     :data:`TANGENT_START`, or gas-dominated with p − p_oil < :data:`TANGENT_SPAN`·K) Newton in p
     starts instead near the root of the equation with the oil term expanded about p_oil to
-    second order (:func:`_near_oil`), off by about (δ/K)²·δ, δ = p − p_oil: one or two steps
-    instead of three to thirteen from the starts above (measured on the gas a run releases,
-    ζ ≈ 1e-5). A step of Newton on a convex decreasing function lands at or below the root,
-    so it converges from either side. The paper's oil (ζ = 1e-8: s < 0.007 on its test) keeps
-    the starts above, step for step.
+    second order (:func:`_near_oil`), off by about (δ/K)²·δ, δ = p − p_oil, and takes one step of
+    Halley's method from there (cubic: measured on the gas a both-on run releases, ζ ≈ 1e-5, the
+    start is within 1.6e-6 of the root, so one step ends it) instead of three to thirteen of Newton's
+    from the starts above. Should it not, Newton's method goes on: a step of Newton on a convex
+    decreasing function lands at or below the root, so it converges from either side. The paper's
+    oil (ζ = 1e-8: s < 0.007 on its test) keeps the starts above, step for step.
     """
     ratio = volume / oil_term
     if gas_term <= 0.0:
@@ -169,11 +186,13 @@ def solve_volume_pressure(volume, oil_term, gas_term, p0, bulk_modulus):
         # volume, so that there oil_term·exp(−(p − p0)/K) = volume·exp(−(p − p_oil)/K);
         # each step h/h' is written with a single division
         if tangent > TANGENT_START * p_oil * p_oil * volume:  # aerated: the gas term matters
-            return _near_oil(p_oil, tangent / volume, volume, gas_term, inv_k)
+            return _near_oil(p_oil, _shift(p_oil, tangent / volume), volume, gas_term, inv_k)
         p = p_oil + gas_term * p_oil / (volume * p_oil * p_oil * inv_k + gas_term)
         return _newton_from_below(p, p_oil, volume, gas_term, inv_k)
-    if ratio > 0.0 and _shift(p_oil, tangent / volume) < TANGENT_SPAN * bulk_modulus:  # gas-dominated, oil near p_oil
-        return _near_oil(p_oil, tangent / volume, volume, gas_term, inv_k)
+    if ratio > 0.0:
+        d1 = _shift(p_oil, tangent / volume)
+        if d1 < TANGENT_SPAN * bulk_modulus:  # gas-dominated, oil near p_oil
+            return _near_oil(p_oil, d1, volume, gas_term, inv_k)
     # gas-dominated: Newton in u = 1/p, where the left side is concave and increasing, so it
     # converges from either side (monotonically after the first step); written in p, one
     # division per step. It starts from the gas filling what the oil leaves at p_ref, the

@@ -137,7 +137,8 @@ def test_a_redone_interval_starts_its_slow_states_again(monkeypatch):
     state, the condition's states included: with its threshold lowered 50x so that most intervals of a 0.5 s
     both-on test are redone (measured: 1883 of 2000), the run is, to the bit, the one that takes the same steps as
     a fixed pattern (no redo), and nitrogen is conserved at every sample. A redo that kept the coarse attempt's
-    released gas (the free-gas states not restored) breaks both."""
+    condition states (its released gas) would release it again and differ from the pattern; the nitrogen sum
+    alone would not show it (the five rates sum to zero, so any step sequence conserves it)."""
     from damperlab import solver
     from damperlab.condition import oil_mass
     short = dl.replace(ON, {"test.duration": 0.5})

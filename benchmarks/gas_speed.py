@@ -28,7 +28,11 @@ acceleration's Welch band rms (0-500, 50-150, 150-300, 300-500 Hz) of each and t
 default against 10 substeps (the solver's own step error, for scale), the final condition's relative differences
 and the nitrogen's drift over the run.
 
-Usage: python benchmarks/gas_speed.py [--rounds 5] [--warm-ups 2] [--idle-off 0.104]
+With ``--method esdirk3`` (or any ``simulate`` method), the 10 s tests run with that solver at its default substeps
+(``topology.default_substeps(params, method)``: esdirk3 takes 2 on the twin-tube, its redo on); the warm-up keeps
+its own settings.
+
+Usage: python benchmarks/gas_speed.py [--rounds 5] [--warm-ups 2] [--idle-off 0.104] [--method esdirk3]
        python benchmarks/gas_speed.py --breakdown [--rounds 5]
        python benchmarks/gas_speed.py --slow-rates
        python benchmarks/gas_speed.py --against-implicit
@@ -210,6 +214,8 @@ def main() -> None:
     parser.add_argument("--breakdown", action="store_true", help="where the extra time of both on goes, then stop")
     parser.add_argument("--slow-rates", action="store_true", help="how fast the held condition states move, then stop")
     parser.add_argument("--against-implicit", action="store_true", help="held against every state implicit, then stop")
+    parser.add_argument("--method", default=solver.DEFAULT_METHOD, choices=sorted(solver.METHODS),
+                        help="the 10 s tests' solver, at its default substeps (default: simulate's)")
     args = parser.parse_args()
     if args.against_implicit:
         return against_implicit()
@@ -222,21 +228,22 @@ def main() -> None:
     cases = {"all off": p, "thermal on": with_physics(p, gas=False), "gas release on": with_physics(p, thermal=False),
              "thermal + gas on": with_physics(p)}
     for params in cases.values():  # load (or compile) every code path
-        dl.simulate(params, drive, accuracy_estimate=False)
+        dl.simulate(params, drive, accuracy_estimate=False, method=args.method)
     cpu = {label: [] for label in cases}
     warm = []
     for k in range(max(args.rounds, args.warm_ups)):
         if k < args.rounds:
             for label, params in cases.items():
                 start = time.process_time()
-                dl.simulate(params, drive, accuracy_estimate=False)
+                dl.simulate(params, drive, accuracy_estimate=False, method=args.method)
                 cpu[label].append(time.process_time() - start)
         if k < args.warm_ups:
             start = time.process_time()
             result = warm_up(with_physics(p))
             warm.append(time.process_time() - start)
     off = statistics.median(cpu["all off"])
-    print(f"CPU seconds, medians of {args.rounds} runs (10 s random test, no accuracy estimate) and "
+    print(f"CPU seconds, medians of {args.rounds} runs (10 s random test, {args.method} at its default substeps, no "
+          f"accuracy estimate) and "
           f"{args.warm_ups} warm-ups, alternating in one process:")
     for label, values in cpu.items():
         t = statistics.median(values)

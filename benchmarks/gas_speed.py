@@ -29,7 +29,7 @@ default against 10 substeps (the solver's own step error, for scale), the final 
 and the nitrogen's drift over the run.
 
 With ``--method esdirk3`` (or any ``simulate`` method), the 10 s tests run with that solver at its default substeps
-(``topology.default_substeps(params, method)``: esdirk3 takes 2 on the twin-tube, its redo on); the warm-up keeps
+(``topology.default_substeps(params, method)``: esdirk3 with the condition on at least 3, its redo on); the warm-up keeps
 its own settings.
 
 Usage: python benchmarks/gas_speed.py [--rounds 5] [--warm-ups 2] [--idle-off 0.104] [--method esdirk3]

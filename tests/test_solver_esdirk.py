@@ -83,10 +83,9 @@ def test_esdirk_answer_does_not_depend_on_the_refinement_devices(case):
     assert psd_difference_db(finer, base) <= 0.02
 
 
-def test_simulate_takes_esdirk3_and_the_tangent_refuses_it():
+def test_simulate_takes_esdirk3():
+    """simulate runs esdirk3; the tangent takes it too since 53ceae6 (checked against central differences in
+    tests/test_tangent_esdirk.py), so this test no longer asserts a refusal."""
     drive = dl.RandomDrive(duration=0.2, seed=0)
     out = dl.simulate(P, drive, settle_time=0.05, substeps=2, method="esdirk3", accuracy_estimate=False)
     assert out.attrs["solver"].startswith("esdirk3") and np.all(np.isfinite(out["rod_acceleration"]))
-    from damperlab.tangent import acceleration_sensitivities
-    with pytest.raises(dl.InputError, match="esdirk3"):
-        acceleration_sensitivities(P, ["damper.valves.piston_rebound.preload"], drive, method="esdirk3")
